@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.25)
+project(popengine VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(POPENGINE_NATIVE "Tune the CPU backend for this machine (-march=native)" ON)
+option(POPENGINE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(POPENGINE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(POPENGINE_BUILD_BENCH "Build the Google Benchmark suites" ON)
+
+find_package(Vulkan REQUIRED)   # headers only: the loader is opened at run time, so a machine without it still runs the CPU backend
+find_package(Threads REQUIRED)
+find_package(glm REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+# -ffp-contract=off: lavapipe never fuses a multiply and an add, so C++ must not either for the backends to agree
+# bit for bit; -fno-trapping-math lets GCC vectorise the kernels' selects.
+# -Wno-missing-field-initializers: Vulkan structs are written {sType} with the rest zeroed on purpose.
+set(POPENGINE_CXX_FLAGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers -ffp-contract=off -fno-trapping-math)
+if(POPENGINE_NATIVE)
+  list(APPEND POPENGINE_CXX_FLAGS -march=native)
+endif()
+if(POPENGINE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Shaders: each shaders/*.comp becomes SPIR-V at build time and is embedded in the library as a uint32 array.
+# A GLSL error stops the build with glslang's file:line message.
+file(GLOB POPENGINE_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp)
+set(SPIRV_DIR ${CMAKE_BINARY_DIR}/spirv)
+file(MAKE_DIRECTORY ${SPIRV_DIR})
+set(POPENGINE_SPIRV_SOURCES)
+foreach(shader ${POPENGINE_SHADERS})
+  get_filename_component(name ${shader} NAME_WE)
+  set(header ${SPIRV_DIR}/${name}.spv.h)
+  set(source ${SPIRV_DIR}/${name}.spv.cpp)
+  add_custom_command(
+    OUTPUT ${header}
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.1 -I${CMAKE_SOURCE_DIR}/kernels
+            --depfile ${header}.d --vn spirv_${name} -o ${header} ${shader}
+    DEPENDS ${shader}
+    DEPFILE ${header}.d
+    COMMENT "glslang: ${name}.comp -> SPIR-V"
+    VERBATIM)
+  file(WRITE ${source}.in
+    "#include <cstddef>\n#include <cstdint>\n#include <span>\n"
+    "namespace pe::spirv {\nextern const std::uint32_t spirv_${name}[];\n#include \"${name}.spv.h\"\n"
+    "extern const std::span<const std::uint32_t> ${name};\n"
+    "const std::span<const std::uint32_t> ${name}(spirv_${name}, sizeof(spirv_${name}) / sizeof(std::uint32_t));\n}\n")
+  configure_file(${source}.in ${source} COPYONLY)
+  set_source_files_properties(${source} PROPERTIES OBJECT_DEPENDS ${header})
+  list(APPEND POPENGINE_SPIRV_SOURCES ${source})
+endforeach()
+
+file(GLOB POPENGINE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
+list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/.*")
+add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES})
+set_target_properties(popengine_lib PROPERTIES OUTPUT_NAME popengine)
+target_include_directories(popengine_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${SPIRV_DIR})
+target_compile_definitions(popengine_lib PUBLIC VK_NO_PROTOTYPES GLM_FORCE_XYZW_ONLY)
+target_compile_options(popengine_lib PUBLIC ${POPENGINE_CXX_FLAGS})
+target_link_libraries(popengine_lib PUBLIC Vulkan::Headers glm::glm Threads::Threads ${CMAKE_DL_LIBS})
+
+file(GLOB POPENGINE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
+add_executable(popengine ${POPENGINE_CLI_SOURCES})
+target_link_libraries(popengine PRIVATE popengine_lib)
+
+if(POPENGINE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(POPENGINE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

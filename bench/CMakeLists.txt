@@ -1,0 +1,4 @@
+find_package(benchmark REQUIRED)
+
+add_executable(popengine_bench ${CMAKE_CURRENT_SOURCE_DIR}/kernels_bench.cpp)
+target_link_libraries(popengine_bench PRIVATE popengine_lib benchmark::benchmark)

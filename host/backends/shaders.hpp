@@ -1,0 +1,31 @@
+// The embedded shaders with their bindings and push constants, as the Vulkan backend dispatches them.
+#pragma once
+#include <cstdint>
+
+#include "vulkan/context.hpp"
+
+namespace pe::spirv {
+extern const std::span<const std::uint32_t> cost;
+extern const std::span<const std::uint32_t> philox_fill;
+}  // namespace pe::spirv
+
+namespace pe::shaders {
+
+// Push constants, laid out as the shaders declare them (std430: scalars packed in order).
+struct CostPush {
+    std::uint32_t first_tile;
+    std::uint32_t tiles_per_population;
+    std::uint32_t chromosomes;
+};
+
+struct PhiloxPush {
+    std::uint32_t key_low, key_high;
+    std::uint32_t first;
+    std::uint32_t stream_a, stream_b, stream_c;
+    std::uint32_t blocks;
+};
+
+inline const vk::Shader cost{"cost.comp", spirv::cost, 4, sizeof(CostPush)};
+inline const vk::Shader philox_fill{"philox_fill.comp", spirv::philox_fill, 1, sizeof(PhiloxPush)};
+
+}  // namespace pe::shaders

@@ -1,0 +1,89 @@
+#include "batch.hpp"
+
+#include <algorithm>
+#include <bit>
+
+#include "errors.hpp"
+
+namespace pe {
+
+CostKind parse_cost_kind(const std::string& name) {
+    if (name == "mae") return CostKind::mean_absolute;
+    if (name == "rmse") return CostKind::root_mean_square;
+    throw InputError("unknown cost '" + name + "' (expected mae or rmse)");
+}
+
+std::string to_string(CostKind kind) { return kind == CostKind::mean_absolute ? "mae" : "rmse"; }
+
+void Targets::validate() const {
+    if (transforms == 0) throw InputError("targets: the number of transforms per frame must be at least 1");
+    if (genes == 0) throw InputError("targets: genes per chromosome must be at least 1 (G = 0 given)");
+    if (genes % transforms != 0) {
+        throw InputError("targets: genes per chromosome (" + std::to_string(genes) +
+                         ") must be a whole number of frames of " + std::to_string(transforms) + " transforms");
+    }
+    if (rows.empty() || rows.size() % row_stride() != 0) {
+        throw InputError("targets: " + std::to_string(rows.size()) + " values do not make whole rows of " +
+                         std::to_string(row_stride()));
+    }
+    for (std::uint32_t row : row_of_population) {
+        if (row >= row_count()) {
+            throw InputError("targets: a population names row " + std::to_string(row) + " of " +
+                             std::to_string(row_count()));
+        }
+    }
+}
+
+void BatchShape::validate() const {
+    if (populations == 0) throw InputError("batch: the number of populations must be at least 1");
+    if (chromosomes == 0) throw InputError("batch: the population size must be at least 1");
+    if (genes == 0) throw InputError("batch: genes per chromosome must be at least 1 (G = 0 given)");
+}
+
+std::string BatchShape::to_string() const {
+    return std::to_string(populations) + " x " + std::to_string(chromosomes) + " x " + std::to_string(genes);
+}
+
+TileLayout TileLayout::of(const BatchShape& shape) {
+    shape.validate();
+    TileLayout layout;
+    // 64 lanes fill a GPU's workgroup; small populations get narrower tiles so padding stays under half.
+    layout.tile_width = std::clamp<std::uint32_t>(std::bit_ceil(shape.chromosomes), 8u, 64u);
+    layout.tiles_per_population = (shape.chromosomes + layout.tile_width - 1) / layout.tile_width;
+    layout.tile_count = std::uint64_t(shape.populations) * layout.tiles_per_population;
+    layout.genes = shape.genes;
+    return layout;
+}
+
+std::vector<float> to_tile_order(const BatchShape& shape, std::span<const float> chromosome_major) {
+    if (chromosome_major.size() != shape.chromosome_count() * shape.genes) {
+        throw InputError("genes: " + std::to_string(chromosome_major.size()) + " values given for a batch of " +
+                         shape.to_string());
+    }
+    TileLayout layout = TileLayout::of(shape);
+    std::vector<float> tiled(layout.gene_floats(), 0.0f);
+    std::uint64_t source = 0;
+    for (std::uint32_t p = 0; p < shape.populations; ++p)
+        for (std::uint32_t c = 0; c < shape.chromosomes; ++c)
+            for (std::uint32_t g = 0; g < shape.genes; ++g) tiled[layout.gene(p, c, g)] = chromosome_major[source++];
+    return tiled;
+}
+
+std::vector<float> from_tile_order(const BatchShape& shape, std::span<const float> tiled) {
+    TileLayout layout = TileLayout::of(shape);
+    std::vector<float> out(shape.chromosome_count() * shape.genes);
+    std::uint64_t target = 0;
+    for (std::uint32_t p = 0; p < shape.populations; ++p)
+        for (std::uint32_t c = 0; c < shape.chromosomes; ++c)
+            for (std::uint32_t g = 0; g < shape.genes; ++g) out[target++] = tiled[layout.gene(p, c, g)];
+    return out;
+}
+
+void slots_to_chromosome_major(const BatchShape& shape, std::span<const float> slots, std::span<float> out) {
+    TileLayout layout = TileLayout::of(shape);
+    std::uint64_t target = 0;
+    for (std::uint32_t p = 0; p < shape.populations; ++p)
+        for (std::uint32_t c = 0; c < shape.chromosomes; ++c) out[target++] = slots[layout.slot(p, c)];
+}
+
+}  // namespace pe

@@ -1,0 +1,9 @@
+#pragma once
+
+namespace pe::cli {
+
+// Each returns the process exit code; bad flags throw InputError (exit 2).
+int run_devices(int argc, char** argv);
+int run_demo(int argc, char** argv);
+
+}  // namespace pe::cli

@@ -1,0 +1,198 @@
+// A small Vulkan compute core in the manner of Kompute: a Context owns the instance and one device with its
+// compute queue; Buffers are device memory of the type their use needs; a Pipeline is SPIR-V plus
+// specialization constants, built once and cached by the Context; a Sequence records dispatches with barriers
+// into one command buffer that is submitted as often as needed.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "vulkan/functions.hpp"
+
+namespace pe::vk {
+
+// Every Vulkan failure: no loader, no device, out of memory, a lost device. The message names the call and
+// the VkResult.
+class Error : public std::runtime_error {
+public:
+    explicit Error(const std::string& what, VkResult result = VK_SUCCESS) : std::runtime_error(what), result_(result) {}
+    VkResult result() const { return result_; }
+
+private:
+    VkResult result_;
+};
+
+struct DeviceInfo {
+    std::uint32_t index = 0;
+    std::string name;
+    VkPhysicalDeviceType type = VK_PHYSICAL_DEVICE_TYPE_OTHER;
+    std::string driver;
+    std::uint32_t api_version = 0;
+    std::uint64_t max_storage_buffer_range = 0;
+    std::uint64_t min_storage_buffer_offset_alignment = 0;
+    std::uint32_t max_workgroup_count_x = 0;
+    std::uint32_t max_workgroup_invocations = 0;
+    std::uint32_t max_shared_memory_bytes = 0;
+    std::uint32_t max_push_constant_bytes = 0;
+    std::uint64_t max_allocation_bytes = 0;
+    std::uint64_t max_buffer_bytes = 0;
+    std::uint64_t device_local_bytes = 0;   // the largest device-local heap
+    std::uint32_t subgroup_size = 0;
+    bool unified_memory = false;            // a memory type that is device-local and host-visible at once
+    bool push_descriptors = false;
+    bool timestamps = false;
+    double timestamp_period_ns = 0;
+    bool has_compute_queue = false;
+
+    std::string type_name() const;
+    bool usable() const { return push_descriptors && has_compute_queue; }
+};
+
+// Lists the physical devices the loader sees. Throws Error when no loader can be opened.
+std::vector<DeviceInfo> enumerate_devices();
+
+// Validation messages (warnings and errors) seen by every Context of this process; the tests require that
+// none appears during a test.
+std::uint64_t validation_message_count();
+
+// True when POPENGINE_VALIDATION is set to a non-zero value: the Khronos validation layer is then required.
+bool validation_requested();
+
+enum class MemoryUse {
+    device,     // touched only by shaders: device-local
+    upload,     // written by the host, read by shaders
+    readback,   // written by shaders, read by the host
+};
+
+class Context;
+
+class Buffer {
+public:
+    Buffer() = default;
+    Buffer(Context& context, VkDeviceSize bytes, MemoryUse use);
+    Buffer(Buffer&& other) noexcept;
+    Buffer& operator=(Buffer&& other) noexcept;
+    Buffer(const Buffer&) = delete;
+    Buffer& operator=(const Buffer&) = delete;
+    ~Buffer();
+
+    VkBuffer handle() const { return buffer_; }
+    VkDeviceSize size() const { return size_; }
+    // Host address of the contents where the memory is host-visible (always on lavapipe), else null.
+    void* mapped() const { return mapped_; }
+
+private:
+    void release();
+    Context* context_ = nullptr;
+    VkBuffer buffer_ = VK_NULL_HANDLE;
+    VkDeviceMemory memory_ = VK_NULL_HANDLE;
+    VkDeviceSize size_ = 0;
+    void* mapped_ = nullptr;
+};
+
+// A range of a buffer bound to one storage-buffer binding.
+struct BufferRange {
+    const Buffer* buffer = nullptr;
+    VkDeviceSize offset = 0;
+    VkDeviceSize bytes = VK_WHOLE_SIZE;
+};
+
+struct Shader {
+    const char* name;
+    std::span<const std::uint32_t> spirv;
+    std::uint32_t storage_buffers;       // bindings 0..n-1, all storage buffers
+    std::uint32_t push_constant_bytes;
+};
+
+struct Pipeline {
+    const Shader* shader = nullptr;
+    VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+};
+
+class Context {
+public:
+    struct Options {
+        std::optional<std::uint32_t> device_index;   // else the best: discrete > integrated > virtual > CPU
+        bool validation = validation_requested();
+    };
+
+    explicit Context(Options options);
+    Context() : Context(Options{}) {}
+    ~Context();
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+
+    const DeviceInfo& device_info() const { return info_; }
+    const Functions& fn() const { return fn_; }
+    VkDevice device() const { return device_; }
+    VkQueue queue() const { return queue_; }
+    VkCommandPool command_pool() const { return command_pool_; }
+    bool validation_enabled() const { return validation_; }
+    std::uint32_t memory_type_for(std::uint32_t allowed_types, MemoryUse use) const;
+    VkMemoryPropertyFlags memory_type_flags(std::uint32_t type) const { return memory_.memoryTypes[type].propertyFlags; }
+
+    // Built once per (shader, specialization constants) and kept for the Context's life.
+    const Pipeline& pipeline(const Shader& shader, const std::vector<std::uint32_t>& specialization);
+
+    // Copies between host memory and a buffer; through a staging buffer where the buffer is not host-visible.
+    void upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDeviceSize bytes);
+    void download(const Buffer& buffer, VkDeviceSize offset, void* data, VkDeviceSize bytes);
+
+    // Waits for a submitted command buffer; a lost device or a timeout becomes an Error.
+    void submit_and_wait(VkCommandBuffer commands);
+
+private:
+    void destroy();
+
+    Functions fn_{};
+    VkInstance instance_ = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+    VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkQueue queue_ = VK_NULL_HANDLE;
+    std::uint32_t queue_family_ = 0;
+    VkCommandPool command_pool_ = VK_NULL_HANDLE;
+    VkFence fence_ = VK_NULL_HANDLE;
+    VkPhysicalDeviceMemoryProperties memory_{};
+    DeviceInfo info_;
+    bool validation_ = false;
+    std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
+};
+
+// Dispatches and barriers recorded once into one command buffer, submitted with one fence wait per run().
+class Sequence {
+public:
+    explicit Sequence(Context& context);
+    ~Sequence();
+    Sequence(const Sequence&) = delete;
+    Sequence& operator=(const Sequence&) = delete;
+
+    Sequence& dispatch(const Pipeline& pipeline, std::span<const BufferRange> bindings, const void* push_constants,
+                       std::uint32_t groups_x);
+    // Makes every earlier shader or transfer write visible to every later shader or transfer.
+    Sequence& barrier();
+    Sequence& copy(const Buffer& source, VkDeviceSize source_offset, const Buffer& destination,
+                   VkDeviceSize destination_offset, VkDeviceSize bytes);
+    // Ends the recording on first use; submits and waits.
+    void run();
+    // Device time of the last run(), from timestamps around the recording; nullopt where the device has none.
+    std::optional<double> last_run_device_ns() const;
+    std::uint32_t dispatch_count() const { return dispatches_; }
+
+private:
+    Context& context_;
+    VkCommandBuffer commands_ = VK_NULL_HANDLE;
+    VkQueryPool timestamps_ = VK_NULL_HANDLE;
+    bool recording_ = true;
+    bool ran_ = false;
+    std::uint32_t dispatches_ = 0;
+};
+
+}  // namespace pe::vk

@@ -1,0 +1,72 @@
+// Choosing a backend at run time, and what happens where Vulkan is missing.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <sstream>
+
+#include "backend.hpp"
+#include "errors.hpp"
+#include "vulkan/context.hpp"
+
+namespace {
+
+// Points the loader at a library that does not exist, as on a machine without libvulkan1, for one test.
+class NoVulkanLoader : public testing::Test {
+protected:
+    void SetUp() override { setenv("POPENGINE_VULKAN_LOADER", "/nonexistent/libvulkan.so.1", 1); }
+    void TearDown() override { unsetenv("POPENGINE_VULKAN_LOADER"); }
+};
+
+TEST_F(NoVulkanLoader, VulkanBackendFailsWithAClearMessage) {
+    try {
+        pe::make_vulkan_backend(std::nullopt);
+        FAIL() << "a Vulkan backend was made without a loader";
+    } catch (const pe::vk::Error& error) {
+        EXPECT_NE(std::string(error.what()).find("no Vulkan loader"), std::string::npos) << error.what();
+    }
+}
+
+TEST_F(NoVulkanLoader, AutoFallsBackToTheCpuWithOneLine) {
+    std::ostringstream notices;
+    auto backend = pe::make_backend({pe::BackendChoice::automatic, std::nullopt, 0}, notices);
+    EXPECT_EQ(backend->name(), "cpu");
+    const std::string said = notices.str();
+    EXPECT_NE(said.find("using the CPU backend"), std::string::npos);
+    EXPECT_EQ(std::count(said.begin(), said.end(), '\n'), 1);
+}
+
+TEST(BackendChoice, AutoPicksVulkanWhereADeviceExists) {
+    std::ostringstream notices;
+    auto backend = pe::make_backend({pe::BackendChoice::automatic, std::nullopt, 0}, notices);
+    EXPECT_EQ(backend->name(), "vulkan");
+    EXPECT_TRUE(notices.str().empty());
+}
+
+TEST(BackendChoice, ParsesNamesAndRejectsOthers) {
+    EXPECT_EQ(pe::parse_backend_choice("cpu"), pe::BackendChoice::cpu);
+    EXPECT_EQ(pe::parse_backend_choice("vulkan"), pe::BackendChoice::vulkan);
+    EXPECT_EQ(pe::parse_backend_choice("auto"), pe::BackendChoice::automatic);
+    EXPECT_THROW(pe::parse_backend_choice("cuda"), pe::InputError);
+}
+
+TEST(BackendChoice, ExplicitDeviceIndexOutOfRangeIsAClearError) {
+    try {
+        pe::make_vulkan_backend(99);
+        FAIL() << "device 99 was accepted";
+    } catch (const pe::vk::Error& error) {
+        EXPECT_NE(std::string(error.what()).find("device index 99"), std::string::npos) << error.what();
+    }
+}
+
+TEST(Devices, LavapipeIsListedWithItsLimits) {
+    std::vector<pe::vk::DeviceInfo> devices = pe::vk::enumerate_devices();
+    ASSERT_FALSE(devices.empty());
+    for (const auto& device : devices) {
+        EXPECT_FALSE(device.name.empty());
+        EXPECT_GT(device.max_storage_buffer_range, 0u);
+        EXPECT_GT(device.max_workgroup_count_x, 0u);
+    }
+}
+
+}  // namespace
