@@ -12,7 +12,13 @@
 
 #include "batch.hpp"
 
+namespace pe::vk {
+class Context;
+}
+
 namespace pe {
+
+class ThreadPool;
 
 enum class BackendChoice { cpu, vulkan, automatic };
 BackendChoice parse_backend_choice(const std::string& name);
@@ -39,6 +45,10 @@ public:
     virtual ~Backend() = default;
     virtual std::string name() const = 0;                 // "cpu" or "vulkan"
     virtual std::string device_description() const = 0;  // what runs the kernels
+    // Every core, for host-side work (sorting, pairing) and, on the CPU backend, for the kernels.
+    virtual ThreadPool& threads() = 0;
+    // The device, for algorithms that record their own dispatches; null on the CPU backend.
+    virtual vk::Context* vulkan_context() { return nullptr; }
 
     // Checks the shape and targets, and that the batch fits this backend's memory, before allocating.
     virtual std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) = 0;

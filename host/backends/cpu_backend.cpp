@@ -63,6 +63,7 @@ public:
     explicit CpuBackend(unsigned threads) : pool_(threads) {}
 
     std::string name() const override { return "cpu"; }
+    ThreadPool& threads() override { return pool_; }
     std::string device_description() const override {
         std::ostringstream out;
         out << "CPU, " << pool_.size() << " threads";

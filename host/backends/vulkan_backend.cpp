@@ -5,6 +5,7 @@
 #include "backend.hpp"
 #include "backends/shaders.hpp"
 #include "errors.hpp"
+#include "thread_pool.hpp"
 #include "tile_plan.hpp"
 #include "vulkan/context.hpp"
 
@@ -52,6 +53,8 @@ public:
         : context_(vk::Context::Options{device_index, vk::validation_requested()}) {}
 
     std::string name() const override { return "vulkan"; }
+    ThreadPool& threads() override { return host_threads_; }
+    vk::Context* vulkan_context() override { return &context_; }
     std::string device_description() const override {
         const vk::DeviceInfo& info = context_.device_info();
         std::ostringstream out;
@@ -137,6 +140,7 @@ private:
     }
 
     vk::Context context_;
+    ThreadPool host_threads_;
 };
 
 }  // namespace
