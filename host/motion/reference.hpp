@@ -2,8 +2,11 @@
 // translation and the x-rotation of both hips and knees), and the pose the character starts from.
 #pragma once
 #include <cstdint>
+#include <iosfwd>
 #include <string>
 #include <vector>
+
+#include "motion/bvh.hpp"
 
 namespace pe::motion {
 
@@ -22,5 +25,45 @@ struct Reference {
     // The largest |increment| over every frame and transform: the GA's gene range [-m, m].
     float largest_increment() const;
 };
+
+// Which channels to learn and which stretch of a clip is one gait cycle. The defaults are the bundled CMU walk's
+// left-heel-strike cycle (data/SOURCES.md). Rows are 0-based MOTION rows that count the CMU T-pose as row 0,
+// as SOURCES.md counts them; dropping that row keeps every other row's number.
+struct ReferenceSpec {
+    // "Joint.Channel": the waist's forward and vertical translation, then hip and knee flexion, left and right.
+    std::vector<std::string> channels = {"Hips.Zposition",       "Hips.Yposition",   "LeftUpLeg.Xrotation",
+                                         "RightUpLeg.Xrotation", "LeftLeg.Xrotation", "RightLeg.Xrotation"};
+    double cycle_start_row = 55;   // left heel strike
+    double cycle_end_row = 186;    // the next left heel strike
+    std::uint32_t frames = 25;     // F
+    // Row 0 is not motion (the CMU converter's T-pose): no sample, the start pose included, may touch it.
+    bool drop_first_row = true;
+
+    // The looping convention: sample k sits at row start + k * (end - start) / F for k = 0..F-1, so sample F
+    // would be the cycle end and the cycle repeats seamlessly; sample -1 is the start pose.
+    double sample_row(int k) const { return cycle_start_row + k * (cycle_end_row - cycle_start_row) / frames; }
+    // Seconds between two samples.
+    double frame_time(const Clip& clip) const { return clip.frame_time * (cycle_end_row - cycle_start_row) / frames; }
+};
+
+// The spec's channels over its cycle, resampled to F frames by linear interpolation between rows; the start pose
+// is sample -1. A missing joint or channel, or a cycle outside the clip, is an InputError naming it.
+Reference extract_reference(const Clip& clip, const ReferenceSpec& spec = {});
+
+// A clip of the spec's F frames at the resampled frame time, on the original skeleton: every channel resampled
+// from the original over the cycle, then the learned channels replaced by their learned values. It plays in any
+// BVH viewer.
+Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Reference& learned);
+
+// The CSV reference format, comma-separated, one line each:
+//   line 1      the T channel names, e.g. Hips.Zposition,Hips.Yposition,LeftUpLeg.Xrotation
+//   line 2      the start pose: T numbers
+//   lines 3...  the F frames: T numbers each (at least one frame)
+// LF or CRLF; blank lines are skipped. Errors name the line.
+Reference read_reference_csv(std::istream& in);
+Reference read_reference_csv_file(const std::string& path);
+void write_reference_csv(std::ostream& out, const Reference& reference);
+// Temporary name, then rename, as write_bvh_file.
+void write_reference_csv_file(const std::string& path, const Reference& reference);
 
 }  // namespace pe::motion
