@@ -1,5 +1,6 @@
 #include "backend.hpp"
 
+#include <cmath>
 #include <ostream>
 
 #include "errors.hpp"
@@ -31,6 +32,61 @@ void Batch::check_cost_span(std::span<const float> costs) const {
     if (costs.size() != shape_.chromosome_count()) {
         throw InputError("costs: room for " + std::to_string(costs.size()) + " values given for " +
                          std::to_string(shape_.chromosome_count()) + " chromosomes");
+    }
+}
+
+std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes) {
+    if (!(rate >= 0.0 && rate <= 1.0)) throw InputError("mutation rate must be in [0, 1], got " + std::to_string(rate));
+    std::vector<std::uint32_t> thresholds(genes);
+    const double scale = 2147483648.0;   // 2^31: the words compared are 31-bit
+    for (std::uint32_t k = 0; k < genes; ++k) {
+        const double at_most_k = 1.0 - std::pow(1.0 - rate, double(k) + 1.0);   // P(skip <= k)
+        thresholds[k] = static_cast<std::uint32_t>(std::llround(at_most_k * scale));
+    }
+    return thresholds;
+}
+
+void check_ga_parameters(const Batch& batch, const GaParameters& parameters) {
+    if (parameters.populations.size() != batch.shape().populations) {
+        throw InputError("GA parameters: settings for " + std::to_string(parameters.populations.size()) +
+                         " populations given for a batch of " + std::to_string(batch.shape().populations));
+    }
+    for (const PopulationGaSettings& s : parameters.populations) {
+        if (s.mating > 2) throw InputError("GA parameters: unknown mating " + std::to_string(s.mating));
+        if (!(s.blend_rate <= 1.0f)) throw InputError("GA parameters: blend rate above 1");
+        if (!(s.gene_range > 0.0f) || !std::isfinite(s.gene_range)) {
+            throw InputError("GA parameters: the gene range must be a positive number");
+        }
+        if (std::uint64_t(s.mutation_table) + batch.shape().genes > parameters.mutation_skips.size()) {
+            throw InputError("GA parameters: a mutation table offset lies outside the tables");
+        }
+    }
+}
+
+void check_children(const Batch& batch, std::span<const ChildRecord> children, std::span<const float> child_costs) {
+    if (children.size() != child_costs.size()) {
+        throw InputError("breed: room for " + std::to_string(child_costs.size()) + " costs given for " +
+                         std::to_string(children.size()) + " children");
+    }
+    const std::uint32_t n = batch.shape().chromosomes;
+    for (std::size_t i = 0; i < children.size(); ++i) {
+        const ChildRecord& c = children[i];
+        if (c.population >= batch.shape().populations || c.chromosome >= n || c.father >= n || c.mother >= n) {
+            throw InputError("breed: child " + std::to_string(i) + " names a chromosome outside the batch");
+        }
+        if (c.chromosome == c.father || c.chromosome == c.mother) {
+            throw InputError("breed: child " + std::to_string(i) + " would overwrite one of its parents");
+        }
+        if (i > 0 && c.population < children[i - 1].population) {
+            throw InputError("breed: children must be grouped by ascending population");
+        }
+    }
+}
+
+void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_t chromosome) {
+    if (population >= batch.shape().populations || chromosome >= batch.shape().chromosomes) {
+        throw InputError("chromosome (" + std::to_string(population) + ", " + std::to_string(chromosome) +
+                         ") lies outside the batch " + batch.shape().to_string());
     }
 }
 

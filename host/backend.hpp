@@ -23,6 +23,36 @@ class ThreadPool;
 enum class BackendChoice { cpu, vulkan, automatic };
 BackendChoice parse_backend_choice(const std::string& name);
 
+// How the kernels of kernels/ga.h treat one population.
+struct PopulationGaSettings {
+    std::uint32_t mating = 0;            // MATING_TWO_POINT, MATING_UNIFORM or MATING_BLEND
+    float blend_rate = -1.0f;            // b of Eq. 3; negative: b drawn uniformly in [0, 1) per gene
+    float gene_range = 1.0f;             // m: initial and mutated genes are uniform in [-m, m)
+    std::uint32_t mutation_table = 0;    // offset of its setting's thresholds in GaParameters::mutation_skips
+};
+
+struct GaParameters {
+    std::uint64_t seed = 0;
+    std::vector<PopulationGaSettings> populations;   // one per population
+    std::vector<std::uint32_t> mutation_skips;       // per setting, G thresholds from mutation_skip_table()
+};
+
+// The cumulative thresholds of the number of genes skipped before the next mutation (geometric, success
+// probability `rate`): skip k is the count of entries <= a uniform 31-bit word. Integers, so every backend
+// mutates the same genes.
+std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes);
+
+// One child of one generation: it overwrites slot `chromosome` of its population with the offspring of the
+// survivors `father` and `mother`. Children 2i and 2i+1 of a population are siblings: the same pair, the same
+// draws, the parents' roles swapped.
+struct ChildRecord {
+    std::uint32_t population;
+    std::uint32_t chromosome;
+    std::uint32_t father;
+    std::uint32_t mother;
+    std::uint32_t child_index;   // within its population this generation
+};
+
 // A batch's populations as they live in one backend.
 class Batch {
 public:
@@ -58,11 +88,30 @@ public:
     // The cost of every chromosome, [population][chromosome].
     virtual void evaluate(Batch& batch, std::span<float> costs) = 0;
 
+    // The GA (kernels/ga.h). Genes stay in the backend for the whole run: only costs and records cross.
+    virtual void set_ga_parameters(Batch& batch, const GaParameters& parameters) = 0;
+    // Costs [population][chromosome] of initial candidate round * N + chromosome, generated, not stored.
+    virtual void score_initial_candidates(Batch& batch, std::uint32_t round, std::span<float> costs) = 0;
+    // Fills slot c of population p with candidate chosen[p * N + c]; writes the costs [population][chromosome].
+    virtual void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen,
+                                          std::span<float> costs) = 0;
+    // Makes, mutates and costs the children (grouped by ascending population); child_costs[i] is children[i]'s.
+    virtual void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
+                       std::span<float> child_costs) = 0;
+    // Genes of the named chromosomes, (population, chromosome) each: [i][gene].
+    virtual std::vector<float> read_chromosomes(const Batch& batch,
+                                                std::span<const std::pair<std::uint32_t, std::uint32_t>> which) = 0;
+
     // Philox4x32-10 blocks for counters (first[0] + i, first[1], first[2], first[3]), i < blocks, keyed by
     // (low, high) words of the seed: four words a block.
     virtual std::vector<std::uint32_t> philox_blocks(std::uint64_t seed, std::array<std::uint32_t, 4> first,
                                                      std::uint32_t blocks) = 0;
 };
+
+// Argument checks both backends make before touching memory; each throws InputError naming the problem.
+void check_ga_parameters(const Batch& batch, const GaParameters& parameters);
+void check_children(const Batch& batch, std::span<const ChildRecord> children, std::span<const float> child_costs);
+void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_t chromosome);
 
 // Bytes of backend memory a batch takes: genes, one cost per slot, targets.
 std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets);

@@ -9,7 +9,7 @@
 namespace pe {
 
 TilePlan plan_tiles(std::uint64_t tile_count, const std::vector<std::uint64_t>& tile_bytes,
-                    const DeviceLimitsForTiles& limits) {
+                    const DeviceLimitsForTiles& limits, std::uint64_t group_tiles) {
     const std::uint64_t largest_tile = *std::max_element(tile_bytes.begin(), tile_bytes.end());
     // A chunk starts on a multiple of `quantum` tiles so that its offset is aligned in every buffer.
     std::uint64_t quantum = 1;
@@ -18,7 +18,10 @@ TilePlan plan_tiles(std::uint64_t tile_count, const std::vector<std::uint64_t>& 
         quantum = std::lcm(quantum, needed);
     }
     std::uint64_t chunk_tiles = std::min<std::uint64_t>(limits.max_binding_bytes / largest_tile, limits.max_groups);
-    if (chunk_tiles >= quantum) chunk_tiles -= chunk_tiles % quantum;
+    const std::uint64_t group_step = std::lcm(quantum, group_tiles);
+    const bool whole_groups = group_step <= chunk_tiles;
+    const std::uint64_t step = whole_groups ? group_step : quantum;
+    if (chunk_tiles >= step) chunk_tiles -= chunk_tiles % step;
     std::uint64_t segment_tiles = limits.max_buffer_bytes / largest_tile;
     if (chunk_tiles == 0 || segment_tiles == 0 || (chunk_tiles < quantum && tile_count > chunk_tiles)) {
         throw ResourceError("device limits: one tile of " + std::to_string(largest_tile) +
@@ -29,6 +32,7 @@ TilePlan plan_tiles(std::uint64_t tile_count, const std::vector<std::uint64_t>& 
     segment_tiles = std::max(chunk_tiles, segment_tiles - segment_tiles % chunk_tiles);
 
     TilePlan plan;
+    plan.whole_groups = whole_groups;
     for (std::uint64_t start = 0; start < tile_count; start += segment_tiles) {
         const std::uint64_t held = std::min(segment_tiles, tile_count - start);
         const auto segment = static_cast<std::uint32_t>(plan.segment_tiles.size());

@@ -25,11 +25,14 @@ struct TileChunk {
 struct TilePlan {
     std::vector<std::uint64_t> segment_tiles;   // tiles held by each buffer
     std::vector<TileChunk> chunks;
+    bool whole_groups = false;                  // every chunk starts and ends on a group (population) boundary
 };
 
 // tile_bytes: the bytes of one tile of every buffer split this way (genes, and per-chromosome values).
+// group_tiles: tiles per population; chunks keep populations whole where one fits a binding, so that work
+// reaching across a population (mating) sees all of it in one dispatch.
 // Throws ResourceError when even one tile does not fit a binding.
 TilePlan plan_tiles(std::uint64_t tile_count, const std::vector<std::uint64_t>& tile_bytes,
-                    const DeviceLimitsForTiles& limits);
+                    const DeviceLimitsForTiles& limits, std::uint64_t group_tiles = 1);
 
 }  // namespace pe

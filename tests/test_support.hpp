@@ -1,10 +1,12 @@
 // Small builders shared by the test suites.
 #pragma once
 #include <cstdint>
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include "batch.hpp"
+#include "motion/reference.hpp"
 
 namespace pe::test {
 
@@ -32,6 +34,24 @@ inline std::vector<float> random_genes(const BatchShape& shape, std::uint32_t se
     std::vector<float> genes(shape.chromosome_count() * shape.genes);
     for (float& g : genes) g = value(rng);
     return genes;
+}
+
+// A walking-like cycle: two translations (forward progress with a bob, height) and rotations swinging
+// +-25 degrees, `frames` frames of `transforms` channels.
+inline motion::Reference walk_reference(std::uint32_t frames = 25, std::uint32_t transforms = 6) {
+    motion::Reference reference;
+    reference.frames = frames;
+    for (std::uint32_t t = 0; t < transforms; ++t) reference.channels.push_back("channel" + std::to_string(t));
+    auto value = [&](double f, std::uint32_t t) {
+        const double phase = 2.0 * 3.14159265358979 * f / frames + (t % 2) * 3.14159265358979;
+        if (t == 0) return float(1.5 * f + 0.3 * std::sin(2 * phase));
+        if (t == 1) return float(16.5 + 0.4 * std::cos(2 * phase));
+        return float(25.0 * std::sin(phase) + 5.0 * t);
+    };
+    for (std::uint32_t t = 0; t < transforms; ++t) reference.start.push_back(value(-1.0, t));
+    for (std::uint32_t f = 0; f < frames; ++f)
+        for (std::uint32_t t = 0; t < transforms; ++t) reference.values.push_back(value(f, t));
+    return reference;
 }
 
 }  // namespace pe::test

@@ -70,3 +70,31 @@ TEST(TileLayout, NarrowTilesForSmallPopulations) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(TilePlan, ChunksKeepPopulationsWholeWhenOneFitsABinding) {
+    const pe::TileLayout layout = pe::TileLayout::of({9375, 320, 6});   // the paper's Table 2 as one batch
+    const std::uint64_t gene_tile = layout.tile_floats() * 4;
+    const pe::DeviceLimitsForTiles limits{1 << 20, 2ull << 30, 16, 1000};
+    const pe::TilePlan plan =
+        pe::plan_tiles(layout.tile_count, {gene_tile, layout.tile_width * 4ull}, limits, layout.tiles_per_population);
+    EXPECT_TRUE(plan.whole_groups);
+    EXPECT_GE(plan.chunks.size(), 2u);
+    for (const pe::TileChunk& chunk : plan.chunks) {
+        EXPECT_EQ(chunk.first_tile % layout.tiles_per_population, 0u);
+        EXPECT_EQ(chunk.tiles % layout.tiles_per_population, 0u);
+    }
+    expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, limits);
+}
+
+TEST(TilePlan, APopulationLargerThanABindingIsSplitAndSaidSo) {
+    const pe::TileLayout layout = pe::TileLayout::of({2, 1000000, 150});
+    const std::uint64_t gene_tile = layout.tile_floats() * 4;
+    const pe::TilePlan plan = pe::plan_tiles(layout.tile_count, {gene_tile, layout.tile_width * 4ull}, kLavapipe,
+                                             layout.tiles_per_population);
+    EXPECT_FALSE(plan.whole_groups);
+    expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, kLavapipe);
+}
+
+}  // namespace

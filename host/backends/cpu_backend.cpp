@@ -27,7 +27,47 @@ public:
     }
     std::vector<float> genes;   // tile order
     std::vector<float> costs;   // tile order
+    GaParameters ga;
 };
+
+// The learnt values of one chromosome accumulate gene by gene, as in the shaders.
+class RunningCost {
+public:
+    RunningCost(const Targets& targets, std::uint32_t population)
+        : row_(targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride()),
+          transforms_(targets.transforms),
+          kind_(static_cast<uint>(targets.cost)),
+          pose_(row_, row_ + transforms_) {}
+
+    void add(uint g, float gene) {
+        float& learnt = pose_[g % transforms_];
+        learnt += gene;
+        sum_ += kernel::cost_term(kind_, learnt, row_[transforms_ + g]);
+    }
+    float finish(uint genes) const { return kernel::cost_finish(kind_, sum_, genes); }
+
+private:
+    const float* row_;
+    uint transforms_;
+    uint kind_;
+    std::vector<float> pose_;
+    float sum_ = 0.0f;
+};
+
+glm::uvec2 philox_key(std::uint64_t seed) { return {std::uint32_t(seed), std::uint32_t(seed >> 32)}; }
+
+// The binary search of ga_breed.comp over one setting's thresholds.
+uint mutation_skip(const std::uint32_t* thresholds, uint genes, uint word) {
+    const uint u = word >> 1u;
+    uint low = 0;
+    uint high = genes;
+    while (low < high) {
+        const uint middle = (low + high) / 2u;
+        if (thresholds[middle] <= u) low = middle + 1u;
+        else high = middle;
+    }
+    return low;
+}
 
 template <uint kCost>
 void evaluate_tile(CpuBatch& batch, std::uint64_t tile, std::vector<float>& pose, std::vector<float>& sum) {
@@ -104,6 +144,52 @@ public:
         slots_to_chromosome_major(batch.shape(), cpu.costs, costs);
     }
 
+    void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
+        check_ga_parameters(batch, parameters);
+        as_cpu(batch).ga = parameters;
+    }
+
+    void score_initial_candidates(Batch& batch, std::uint32_t round, std::span<float> costs) override {
+        batch.check_cost_span(costs);
+        check_ga_parameters(batch, as_cpu(batch).ga);
+        const std::uint32_t n = batch.shape().chromosomes;
+        initial_population(as_cpu(batch), [&](std::uint32_t, std::uint32_t c) { return round * n + c; }, false);
+        slots_to_chromosome_major(batch.shape(), as_cpu(batch).costs, costs);
+    }
+
+    void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen, std::span<float> costs) override {
+        batch.check_cost_span(costs);
+        check_ga_parameters(batch, as_cpu(batch).ga);
+        if (chosen.size() != batch.shape().chromosome_count()) throw InputError("initial population: one choice per slot needed");
+        const std::uint32_t n = batch.shape().chromosomes;
+        initial_population(as_cpu(batch), [&](std::uint32_t p, std::uint32_t c) { return chosen[std::size_t(p) * n + c]; },
+                           true);
+        slots_to_chromosome_major(batch.shape(), as_cpu(batch).costs, costs);
+    }
+
+    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
+               std::span<float> child_costs) override {
+        CpuBatch& cpu = as_cpu(batch);
+        check_children(batch, children, child_costs);
+        check_ga_parameters(batch, cpu.ga);
+        pool_.parallel_for(children.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t i = begin; i < end; ++i) child_costs[i] = breed_child(cpu, generation, children[i]);
+        });
+    }
+
+    std::vector<float> read_chromosomes(const Batch& batch,
+                                        std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
+        const CpuBatch& cpu = static_cast<const CpuBatch&>(batch);
+        const TileLayout& layout = batch.layout();
+        std::vector<float> genes;
+        genes.reserve(which.size() * layout.genes);
+        for (auto [p, c] : which) {
+            check_chromosome(batch, p, c);
+            for (std::uint32_t g = 0; g < layout.genes; ++g) genes.push_back(cpu.genes[layout.gene(p, c, g)]);
+        }
+        return genes;
+    }
+
     std::vector<std::uint32_t> philox_blocks(std::uint64_t seed, std::array<std::uint32_t, 4> first,
                                              std::uint32_t blocks) override {
         std::vector<std::uint32_t> words(std::size_t(blocks) * 4);
@@ -119,6 +205,92 @@ public:
 
 private:
     static CpuBatch& as_cpu(Batch& batch) { return static_cast<CpuBatch&>(batch); }
+
+    template <typename CandidateOf>
+    void initial_population(CpuBatch& batch, CandidateOf candidate_of, bool write) {
+        const TileLayout& layout = batch.layout();
+        const BatchShape& shape = batch.shape();
+        const glm::uvec2 key = philox_key(batch.ga.seed);
+        pool_.parallel_for(shape.chromosome_count(), [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t i = begin; i < end; ++i) {
+                const auto p = std::uint32_t(i / shape.chromosomes);
+                const auto c = std::uint32_t(i % shape.chromosomes);
+                const float range = batch.ga.populations[p].gene_range;
+                kernel::Stream stream = kernel::stream_begin(key, candidate_of(p, c), p,
+                                                             kernel::stream_tag(0u, kernel::PURPOSE_INITIAL_GENES));
+                RunningCost cost(batch.targets(), p);
+                for (uint g = 0; g < layout.genes; ++g) {
+                    const float gene = kernel::philox_symmetric(kernel::stream_word(stream), range);
+                    stream = kernel::stream_advance(stream);
+                    if (write) batch.genes[layout.gene(p, c, g)] = gene;
+                    cost.add(g, gene);
+                }
+                batch.costs[layout.slot(p, c)] = cost.finish(layout.genes);
+            }
+        });
+    }
+
+    // ga_breed.comp's main, for one child.
+    static float breed_child(CpuBatch& batch, std::uint32_t generation, const ChildRecord& child) {
+        const TileLayout& layout = batch.layout();
+        const uint genes = layout.genes;
+        const PopulationGaSettings& setting = batch.ga.populations[child.population];
+        const std::uint32_t* thresholds = batch.ga.mutation_skips.data() + setting.mutation_table;
+        const bool sibling = (child.child_index & 1u) == 1u;
+        const std::uint32_t father = sibling ? child.mother : child.father;
+        const std::uint32_t mother = sibling ? child.father : child.mother;
+        const glm::uvec2 key = philox_key(batch.ga.seed);
+
+        kernel::Stream pair = kernel::stream_begin(key, child.child_index >> 1u, child.population,
+                                                   kernel::stream_tag(generation, kernel::PURPOSE_PAIR_DRAWS));
+        uint first_cut = 0;
+        uint second_cut = 0;
+        if (setting.mating == kernel::MATING_TWO_POINT) {
+            first_cut = kernel::stream_word(pair) % (genes + 1u);
+            pair = kernel::stream_advance(pair);
+            second_cut = kernel::stream_word(pair) % (genes + 1u);
+            if (first_cut > second_cut) std::swap(first_cut, second_cut);
+        }
+        kernel::Stream mutation = kernel::stream_begin(key, child.child_index, child.population,
+                                                       kernel::stream_tag(generation, kernel::PURPOSE_MUTATION));
+        uint next_mutation = mutation_skip(thresholds, genes, kernel::stream_word(mutation));
+        mutation = kernel::stream_advance(mutation);
+
+        RunningCost cost(batch.targets(), child.population);
+        uint mask = 0;
+        for (uint i = 0; i < genes; ++i) {
+            const float from_father = batch.genes[layout.gene(child.population, father, i)];
+            const float from_mother = batch.genes[layout.gene(child.population, mother, i)];
+            float gene;
+            if (setting.mating == kernel::MATING_TWO_POINT) {
+                gene = kernel::crossover_takes_other(i, first_cut, second_cut) ? from_mother : from_father;
+            } else if (setting.mating == kernel::MATING_UNIFORM) {
+                if (i % 32u == 0u) {
+                    mask = kernel::stream_word(pair);
+                    pair = kernel::stream_advance(pair);
+                }
+                gene = ((mask >> (i % 32u)) & 1u) == 1u ? from_mother : from_father;
+            } else {
+                float b = setting.blend_rate;
+                if (b < 0.0f) {
+                    b = kernel::philox_unit_float(kernel::stream_word(pair));
+                    pair = kernel::stream_advance(pair);
+                }
+                gene = kernel::blend(b, from_father, from_mother);
+            }
+            if (i == next_mutation) {
+                gene = kernel::philox_symmetric(kernel::stream_word(mutation), setting.gene_range);
+                mutation = kernel::stream_advance(mutation);
+                next_mutation = i + 1u + mutation_skip(thresholds, genes, kernel::stream_word(mutation));
+                mutation = kernel::stream_advance(mutation);
+            }
+            batch.genes[layout.gene(child.population, child.chromosome, i)] = gene;
+            cost.add(i, gene);
+        }
+        const float result = cost.finish(genes);
+        batch.costs[layout.slot(child.population, child.chromosome)] = result;
+        return result;
+    }
 
     ThreadPool pool_;
 };

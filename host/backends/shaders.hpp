@@ -7,6 +7,8 @@
 namespace pe::spirv {
 extern const std::span<const std::uint32_t> cost;
 extern const std::span<const std::uint32_t> philox_fill;
+extern const std::span<const std::uint32_t> ga_init;
+extern const std::span<const std::uint32_t> ga_breed;
 }  // namespace pe::spirv
 
 namespace pe::shaders {
@@ -25,7 +27,31 @@ struct PhiloxPush {
     std::uint32_t blocks;
 };
 
+struct GaInitPush {
+    std::uint32_t first_tile;
+    std::uint32_t tiles_per_population;
+    std::uint32_t chromosomes;
+    std::uint32_t round;
+    std::uint32_t key_low, key_high;
+};
+
+struct GaBreedPush {
+    std::uint32_t first_tile;
+    std::uint32_t tiles_per_population;
+    std::uint32_t key_low, key_high;
+};
+
+// ga_breed.comp's Dispatch block: an indirect dispatch followed by what the shader reads.
+struct GaBreedDispatch {
+    std::uint32_t workgroups[3];
+    std::uint32_t child_count;
+    std::uint32_t generation;
+};
+inline constexpr std::uint32_t kBreedWorkgroupSize = 64;
+
 inline const vk::Shader cost{"cost.comp", spirv::cost, 4, sizeof(CostPush)};
+inline const vk::Shader ga_init{"ga_init.comp", spirv::ga_init, 6, sizeof(GaInitPush)};
+inline const vk::Shader ga_breed{"ga_breed.comp", spirv::ga_breed, 8, sizeof(GaBreedPush)};
 inline const vk::Shader philox_fill{"philox_fill.comp", spirv::philox_fill, 1, sizeof(PhiloxPush)};
 
 }  // namespace pe::shaders

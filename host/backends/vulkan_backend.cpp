@@ -1,5 +1,9 @@
 // The Vulkan backend: genes live in device buffers for the life of a batch, split into chunks that respect the
 // device's binding, allocation and workgroup-count limits; work is recorded once per batch and resubmitted.
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <map>
 #include <sstream>
 
 #include "backend.hpp"
@@ -19,7 +23,8 @@ public:
         const vk::DeviceInfo& info = context.device_info();
         plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()},
                           {info.max_storage_buffer_range, info.max_allocation_bytes,
-                           info.min_storage_buffer_offset_alignment, info.max_workgroup_count_x});
+                           info.min_storage_buffer_offset_alignment, info.max_workgroup_count_x},
+                          layout().tiles_per_population);
         for (std::uint64_t tiles : plan.segment_tiles) gene_segments.emplace_back(context, tiles * gene_tile_bytes(), vk::MemoryUse::device);
         costs = vk::Buffer(context, layout().slots() * 4, vk::MemoryUse::readback);
         target_rows = vk::Buffer(context, targets().rows.size() * 4, vk::MemoryUse::upload);
@@ -45,7 +50,22 @@ public:
     vk::Buffer target_rows;
     vk::Buffer row_of_population;
     std::unique_ptr<vk::Sequence> evaluate_sequence;
+
+    // The GA's, made by set_ga_parameters.
+    GaParameters ga;
+    vk::Buffer ga_settings;
+    vk::Buffer mutation_skips;
+    vk::Buffer chosen;                          // write_initial_population's candidate per slot
+    vk::Buffer children;                        // a region per chunk, `children_capacity` records each
+    vk::Buffer breed_dispatch;                  // a GaBreedDispatch per chunk, `dispatch_stride` apart
+    std::vector<std::uint64_t> children_offset; // first record of each chunk's region
+    std::uint64_t dispatch_stride = 0;
+    std::map<std::uint32_t, std::unique_ptr<vk::Sequence>> score_sequences;   // by round
+    std::unique_ptr<vk::Sequence> write_sequence;
+    std::unique_ptr<vk::Sequence> breed_sequence;
 };
+
+std::uint64_t round_up(std::uint64_t value, std::uint64_t multiple) { return (value + multiple - 1) / multiple * multiple; }
 
 class VulkanBackend final : public Backend {
 public:
@@ -106,6 +126,129 @@ public:
                                   {static_cast<const float*>(vb.costs.mapped()), batch.layout().slots()}, costs);
     }
 
+    void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
+        check_ga_parameters(batch, parameters);
+        VulkanBatch& vb = as_vulkan(batch);
+        vb.ga = parameters;
+        std::vector<std::uint32_t> settings;
+        for (const PopulationGaSettings& s : parameters.populations) {
+            settings.insert(settings.end(), {s.mating, std::bit_cast<std::uint32_t>(s.blend_rate),
+                                             std::bit_cast<std::uint32_t>(s.gene_range), s.mutation_table});
+        }
+        vb.ga_settings = upload_buffer(settings.data(), settings.size() * 4);
+        vb.mutation_skips = upload_buffer(parameters.mutation_skips.data(), parameters.mutation_skips.size() * 4);
+        vb.chosen = vk::Buffer(context_, batch.layout().slots() * 4, vk::MemoryUse::upload);
+
+        const std::uint64_t alignment = std::max<std::uint64_t>(16, context_.device_info().min_storage_buffer_offset_alignment);
+        std::uint64_t records = 0;
+        vb.children_offset.clear();
+        for (const TileChunk& chunk : vb.plan.chunks) {
+            vb.children_offset.push_back(records);
+            records += round_up(std::uint64_t(chunk.tiles) * batch.layout().tile_width * 16, alignment) / 16;
+        }
+        vb.children = vk::Buffer(context_, records * 16, vk::MemoryUse::upload);
+        vb.dispatch_stride = round_up(sizeof(shaders::GaBreedDispatch), alignment);
+        vb.breed_dispatch = vk::Buffer(context_, vb.dispatch_stride * vb.plan.chunks.size(), vk::MemoryUse::upload);
+        vb.score_sequences.clear();
+        vb.write_sequence.reset();
+        vb.breed_sequence.reset();
+    }
+
+    void score_initial_candidates(Batch& batch, std::uint32_t round, std::span<float> costs) override {
+        VulkanBatch& vb = ga_batch(batch);
+        batch.check_cost_span(costs);
+        auto& sequence = vb.score_sequences[round];
+        if (!sequence) sequence = record_initial(vb, round, false);
+        sequence->run();
+        slots_to_chromosome_major(batch.shape(), mapped_costs(vb), costs);
+    }
+
+    void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen, std::span<float> costs) override {
+        VulkanBatch& vb = ga_batch(batch);
+        batch.check_cost_span(costs);
+        if (chosen.size() != batch.shape().chromosome_count()) throw InputError("initial population: one choice per slot needed");
+        auto* slots = static_cast<std::uint32_t*>(vb.chosen.mapped());
+        const std::uint32_t n = batch.shape().chromosomes;
+        for (std::uint32_t p = 0; p < batch.shape().populations; ++p)
+            for (std::uint32_t c = 0; c < n; ++c) slots[batch.layout().slot(p, c)] = chosen[std::size_t(p) * n + c];
+        if (!vb.write_sequence) vb.write_sequence = record_initial(vb, 0, true);
+        vb.write_sequence->run();
+        slots_to_chromosome_major(batch.shape(), mapped_costs(vb), costs);
+    }
+
+    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
+               std::span<float> child_costs) override {
+        VulkanBatch& vb = ga_batch(batch);
+        check_children(batch, children, child_costs);
+        if (!vb.plan.whole_groups) {
+            throw ResourceError("vulkan backend: one population of " + std::to_string(batch.shape().chromosomes) + " x " +
+                                std::to_string(batch.shape().genes) + " genes exceeds the device's storage binding of " +
+                                std::to_string(context_.device_info().max_storage_buffer_range) +
+                                " bytes, and mating reads across a whole population; use smaller populations or "
+                                "--backend cpu");
+        }
+        const TileLayout& layout = batch.layout();
+        auto* records = static_cast<std::uint32_t*>(vb.children.mapped());
+        auto* dispatch = static_cast<std::uint8_t*>(vb.breed_dispatch.mapped());
+        std::size_t next = 0;
+        for (std::size_t k = 0; k < vb.plan.chunks.size(); ++k) {
+            const TileChunk& chunk = vb.plan.chunks[k];
+            const std::uint64_t first_slot = chunk.first_tile * layout.tile_width;
+            const std::uint64_t end_population = (chunk.first_tile + chunk.tiles) / layout.tiles_per_population;
+            std::uint32_t count = 0;
+            for (; next < children.size() && children[next].population < end_population; ++next, ++count) {
+                const ChildRecord& c = children[next];
+                std::uint32_t* record = records + (vb.children_offset[k] + count) * 4;
+                record[0] = std::uint32_t(layout.slot(c.population, c.chromosome) - first_slot);
+                record[1] = std::uint32_t(layout.slot(c.population, c.father) - first_slot);
+                record[2] = std::uint32_t(layout.slot(c.population, c.mother) - first_slot);
+                record[3] = c.child_index;
+            }
+            const shaders::GaBreedDispatch counts{
+                {(count + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, count, generation};
+            std::memcpy(dispatch + k * vb.dispatch_stride, &counts, sizeof(counts));
+        }
+        if (!vb.breed_sequence) vb.breed_sequence = record_breed(vb);
+        vb.breed_sequence->run();
+        const float* costs = static_cast<const float*>(vb.costs.mapped());
+        for (std::size_t i = 0; i < children.size(); ++i) {
+            child_costs[i] = costs[layout.slot(children[i].population, children[i].chromosome)];
+        }
+    }
+
+    std::vector<float> read_chromosomes(const Batch& batch,
+                                        std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
+        const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
+        const TileLayout& layout = batch.layout();
+        std::vector<std::vector<float>> downloaded(vb.gene_segments.size());
+        std::vector<std::uint64_t> first_tile_of_segment;
+        std::uint64_t first = 0;
+        for (std::uint64_t tiles : vb.plan.segment_tiles) {
+            first_tile_of_segment.push_back(first);
+            first += tiles;
+        }
+        std::vector<float> genes;
+        genes.reserve(which.size() * layout.genes);
+        for (auto [p, c] : which) {
+            check_chromosome(batch, p, c);
+            const std::uint64_t tile = std::uint64_t(p) * layout.tiles_per_population + c / layout.tile_width;
+            const auto segment = std::size_t(std::upper_bound(first_tile_of_segment.begin(), first_tile_of_segment.end(), tile) -
+                                             first_tile_of_segment.begin() - 1);
+            const float* base = static_cast<const float*>(vb.gene_segments[segment].mapped());
+            if (!base) {
+                // Device-only memory: bring the segment over once.
+                if (downloaded[segment].empty()) {
+                    downloaded[segment].resize(vb.gene_segments[segment].size() / 4);
+                    context_.download(vb.gene_segments[segment], 0, downloaded[segment].data(), vb.gene_segments[segment].size());
+                }
+                base = downloaded[segment].data();
+            }
+            const std::uint64_t offset = first_tile_of_segment[segment] * layout.tile_floats();
+            for (std::uint32_t g = 0; g < layout.genes; ++g) genes.push_back(base[layout.gene(p, c, g) - offset]);
+        }
+        return genes;
+    }
+
     std::vector<std::uint32_t> philox_blocks(std::uint64_t seed, std::array<std::uint32_t, 4> first,
                                              std::uint32_t blocks) override {
         if (blocks == 0) return {};
@@ -122,6 +265,67 @@ public:
 
 private:
     static VulkanBatch& as_vulkan(Batch& batch) { return static_cast<VulkanBatch&>(batch); }
+
+    static VulkanBatch& ga_batch(Batch& batch) {
+        VulkanBatch& vb = as_vulkan(batch);
+        check_ga_parameters(batch, vb.ga);
+        return vb;
+    }
+
+    static std::span<const float> mapped_costs(const VulkanBatch& batch) {
+        return {static_cast<const float*>(batch.costs.mapped()), batch.layout().slots()};
+    }
+
+    vk::Buffer upload_buffer(const void* data, std::uint64_t bytes) {
+        vk::Buffer buffer(context_, std::max<std::uint64_t>(bytes, 4), vk::MemoryUse::upload);
+        context_.upload(buffer, 0, data, bytes);
+        return buffer;
+    }
+
+    std::unique_ptr<vk::Sequence> record_initial(const VulkanBatch& batch, std::uint32_t round, bool write) {
+        const TileLayout& layout = batch.layout();
+        const vk::Pipeline& pipeline = context_.pipeline(
+            shaders::ga_init, {layout.tile_width, layout.genes, batch.targets().transforms,
+                               static_cast<std::uint32_t>(batch.targets().cost), write ? 1u : 0u});
+        auto sequence = std::make_unique<vk::Sequence>(context_);
+        for (const TileChunk& chunk : batch.plan.chunks) {
+            const shaders::GaInitPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
+                                           batch.shape().chromosomes, round, std::uint32_t(batch.ga.seed),
+                                           std::uint32_t(batch.ga.seed >> 32)};
+            const vk::BufferRange bindings[] = {batch.genes_of(chunk), batch.slots_of(batch.costs, chunk),
+                                                {&batch.target_rows}, {&batch.row_of_population},
+                                                batch.slots_of(batch.chosen, chunk), {&batch.ga_settings}};
+            sequence->dispatch(pipeline, bindings, &push, chunk.tiles);
+        }
+        return sequence;
+    }
+
+    std::unique_ptr<vk::Sequence> record_breed(const VulkanBatch& batch) {
+        const TileLayout& layout = batch.layout();
+        const vk::Pipeline& pipeline = context_.pipeline(
+            shaders::ga_breed, {layout.tile_width, layout.genes, batch.targets().transforms,
+                                static_cast<std::uint32_t>(batch.targets().cost)});
+        auto sequence = std::make_unique<vk::Sequence>(context_);
+        for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
+            const TileChunk& chunk = batch.plan.chunks[k];
+            const shaders::GaBreedPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
+                                            std::uint32_t(batch.ga.seed), std::uint32_t(batch.ga.seed >> 32)};
+            const std::uint64_t capacity = (k + 1 < batch.children_offset.size() ? batch.children_offset[k + 1]
+                                                                                  : batch.children.size() / 16) -
+                                           batch.children_offset[k];
+            const vk::BufferRange bindings[] = {
+                batch.genes_of(chunk),
+                batch.slots_of(batch.costs, chunk),
+                {&batch.target_rows},
+                {&batch.row_of_population},
+                {&batch.children, batch.children_offset[k] * 16, capacity * 16},
+                {&batch.ga_settings},
+                {&batch.mutation_skips},
+                {&batch.breed_dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)}};
+            sequence->dispatch_indirect(pipeline, bindings, &push, batch.breed_dispatch, k * batch.dispatch_stride);
+        }
+        return sequence;
+    }
 
     std::unique_ptr<vk::Sequence> record_evaluate(const VulkanBatch& batch) {
         const TileLayout& layout = batch.layout();

@@ -495,7 +495,7 @@ Buffer::Buffer(Context& context, VkDeviceSize bytes, MemoryUse use) : context_(&
     VkBufferCreateInfo buffer_info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     buffer_info.size = bytes;
     buffer_info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
-                        VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+                        VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT;
     buffer_info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     check(fn.vkCreateBuffer(context.device(), &buffer_info, nullptr, &buffer_), "vkCreateBuffer");
     try {
@@ -580,6 +580,22 @@ Sequence& Sequence::dispatch(const Pipeline& pipeline, std::span<const BufferRan
         throw Error(std::string("Vulkan: dispatch of ") + std::to_string(groups_x) + " workgroups of shader " +
                     pipeline.shader->name + " is outside 1.." + std::to_string(limit));
     }
+    bind(pipeline, bindings, push_constants);
+    context_.fn().vkCmdDispatch(commands_, groups_x, 1, 1);
+    ++dispatches_;
+    return *this;
+}
+
+Sequence& Sequence::dispatch_indirect(const Pipeline& pipeline, std::span<const BufferRange> bindings,
+                                      const void* push_constants, const Buffer& counts, VkDeviceSize offset) {
+    if (!recording_) throw Error("Vulkan: a Sequence cannot be extended after it has run");
+    bind(pipeline, bindings, push_constants);
+    context_.fn().vkCmdDispatchIndirect(commands_, counts.handle(), offset);
+    ++dispatches_;
+    return *this;
+}
+
+void Sequence::bind(const Pipeline& pipeline, std::span<const BufferRange> bindings, const void* push_constants) {
     if (bindings.size() != pipeline.shader->storage_buffers) {
         throw Error(std::string("Vulkan: shader ") + pipeline.shader->name + " takes " +
                     std::to_string(pipeline.shader->storage_buffers) + " buffers, " +
@@ -603,9 +619,6 @@ Sequence& Sequence::dispatch(const Pipeline& pipeline, std::span<const BufferRan
         fn.vkCmdPushConstants(commands_, pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0,
                               pipeline.shader->push_constant_bytes, push_constants);
     }
-    fn.vkCmdDispatch(commands_, groups_x, 1, 1);
-    ++dispatches_;
-    return *this;
 }
 
 Sequence& Sequence::barrier() {
@@ -613,9 +626,10 @@ Sequence& Sequence::barrier() {
     VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
     barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
-                            VK_ACCESS_TRANSFER_WRITE_BIT;
+                            VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT;
     const VkPipelineStageFlags stages = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
-    context_.fn().vkCmdPipelineBarrier(commands_, stages, stages, 0, 1, &barrier, 0, nullptr, 0, nullptr);
+    context_.fn().vkCmdPipelineBarrier(commands_, stages, stages | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT, 0, 1, &barrier,
+                                       0, nullptr, 0, nullptr);
     return *this;
 }
 

@@ -176,6 +176,10 @@ public:
 
     Sequence& dispatch(const Pipeline& pipeline, std::span<const BufferRange> bindings, const void* push_constants,
                        std::uint32_t groups_x);
+    // The workgroup counts are read from `counts` at `offset` when the sequence runs, so the host can change
+    // them between runs without recording again.
+    Sequence& dispatch_indirect(const Pipeline& pipeline, std::span<const BufferRange> bindings,
+                                const void* push_constants, const Buffer& counts, VkDeviceSize offset);
     // Makes every earlier shader or transfer write visible to every later shader or transfer.
     Sequence& barrier();
     Sequence& copy(const Buffer& source, VkDeviceSize source_offset, const Buffer& destination,
@@ -187,6 +191,8 @@ public:
     std::uint32_t dispatch_count() const { return dispatches_; }
 
 private:
+    void bind(const Pipeline& pipeline, std::span<const BufferRange> bindings, const void* push_constants);
+
     Context& context_;
     VkCommandBuffer commands_ = VK_NULL_HANDLE;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;

@@ -53,6 +53,7 @@
     X(vkCmdPushConstants)                \
     X(vkCmdPushDescriptorSetKHR)         \
     X(vkCmdDispatch)                     \
+    X(vkCmdDispatchIndirect)             \
     X(vkCmdPipelineBarrier)              \
     X(vkCmdCopyBuffer)                   \
     X(vkCmdWriteTimestamp)               \

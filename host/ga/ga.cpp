@@ -1,0 +1,268 @@
+#include "ga/ga.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "errors.hpp"
+#include "thread_pool.hpp"
+
+namespace pe::ga {
+namespace {
+
+std::uint32_t mating_code(Mating mating) {
+    switch (mating) {
+        case Mating::two_point: return kernel::MATING_TWO_POINT;
+        case Mating::uniform: return kernel::MATING_UNIFORM;
+        case Mating::blend: return kernel::MATING_BLEND;
+    }
+    return kernel::MATING_BLEND;
+}
+
+// A population's host-side state: its costs and whether it still evolves.
+struct PopulationState {
+    std::vector<float> costs;
+    std::vector<std::uint32_t> order;   // chromosomes, best first
+    bool running = true;
+    PopulationResult result;
+};
+
+// Sorts best first; ties broken by slot so that both backends, and every run, order alike.
+void rank(PopulationState& state) {
+    std::iota(state.order.begin(), state.order.end(), 0u);
+    std::sort(state.order.begin(), state.order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return state.costs[a] < state.costs[b] || (state.costs[a] == state.costs[b] && a < b);
+    });
+}
+
+void record_best(PopulationState& state, const Config& config) {
+    const float best = state.costs[state.order[0]];
+    state.result.best_cost = best;
+    state.result.best_cost_curve.push_back(best);
+    if (best < config.acceptable_cost || state.result.generations >= config.max_generations) state.running = false;
+}
+
+}  // namespace
+
+Mating parse_mating(const std::string& name) {
+    if (name == "crossover") return Mating::two_point;
+    if (name == "uniform") return Mating::uniform;
+    if (name == "blend") return Mating::blend;
+    throw InputError("unknown mating '" + name + "' (expected crossover, uniform or blend)");
+}
+
+std::string to_string(Mating mating) {
+    switch (mating) {
+        case Mating::two_point: return "crossover";
+        case Mating::uniform: return "uniform";
+        case Mating::blend: return "blend";
+    }
+    return "?";
+}
+
+Layout parse_layout(const std::string& name) {
+    if (name == "clustered") return Layout::clustered;
+    if (name == "whole") return Layout::whole_motion;
+    throw InputError("unknown layout '" + name + "' (expected clustered or whole)");
+}
+
+std::string to_string(Layout layout) { return layout == Layout::clustered ? "clustered" : "whole"; }
+
+std::uint32_t Config::kept() const { return std::uint32_t(std::lround(keep_fraction * population)); }
+
+void Config::validate() const {
+    if (population < 4) throw InputError("ga: the population size must be at least 4, got " + std::to_string(population));
+    if (!(keep_fraction > 0.0 && keep_fraction < 1.0)) {
+        throw InputError("ga: the keep fraction must be in (0, 1), got " + std::to_string(keep_fraction));
+    }
+    if (kept() < 2) throw InputError("ga: keeping " + std::to_string(kept()) + " chromosomes leaves fewer than 2 parents");
+    if (kept() >= population) throw InputError("ga: the keep fraction leaves no room for children");
+    if (oversample < 1) throw InputError("ga: the oversampling factor must be at least 1");
+    if (settings.empty()) throw InputError("ga: no pairing x mating setting to run");
+    if (trials < 1) throw InputError("ga: at least 1 trial is needed");
+    if (!(blend_rate <= 1.0f)) throw InputError("ga: the blend rate must be in [0, 1] (or per gene)");
+    if (!(mutation_rate >= 0.0 && mutation_rate <= 1.0)) {
+        throw InputError("ga: the mutation rate must be in [0, 1], got " + std::to_string(mutation_rate));
+    }
+    if (tournament_size < 1 || tournament_size > kept()) {
+        throw InputError("ga: the tournament size must be in [1, " + std::to_string(kept()) + "], got " +
+                         std::to_string(tournament_size));
+    }
+    if (!(acceptable_cost >= 0.0)) throw InputError("ga: the acceptable cost AC must be >= 0");
+    if (max_generations < 1) throw InputError("ga: the maximum generations MI must be at least 1");
+}
+
+Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs) {
+    const std::uint32_t t_count = reference.transforms();
+    Targets targets;
+    targets.transforms = t_count;
+    targets.cost = cost;
+    if (layout == Layout::whole_motion) {
+        targets.genes = reference.frames * t_count;
+        targets.rows = reference.start;
+        targets.rows.insert(targets.rows.end(), reference.values.begin(), reference.values.end());
+        targets.row_of_population.assign(runs, 0);
+        return targets;
+    }
+    targets.genes = t_count;
+    for (std::uint32_t f = 0; f < reference.frames; ++f) {
+        for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(f == 0 ? reference.start[t] : reference.value(f - 1, t));
+        for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(reference.value(f, t));
+    }
+    for (std::uint32_t run = 0; run < runs; ++run)
+        for (std::uint32_t f = 0; f < reference.frames; ++f) targets.row_of_population.push_back(f);
+    return targets;
+}
+
+Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress) {
+    const auto started = std::chrono::steady_clock::now();
+    config.validate();
+    if (reference.frames == 0 || reference.transforms() == 0) throw InputError("ga: the reference has no frames");
+    const float gene_range = reference.largest_increment();
+    if (!(gene_range > 0.0f)) throw InputError("ga: the reference does not move (its largest increment is 0)");
+
+    const auto runs = std::uint32_t(config.settings.size() * config.trials);
+    const std::uint32_t clusters = config.layout == Layout::clustered ? reference.frames : 1;
+    const std::uint32_t n = config.population;
+    Targets targets = targets_for(reference, config.layout, config.cost, runs);
+    const BatchShape shape{runs * clusters, n, targets.genes};
+    auto batch = backend.create_batch(shape, std::move(targets));
+
+    GaParameters parameters;
+    parameters.seed = config.seed;
+    parameters.mutation_skips = mutation_skip_table(config.mutation_rate, shape.genes);
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        const Setting& setting = config.settings[p / clusters / config.trials];
+        parameters.populations.push_back({mating_code(setting.mating), config.blend_rate, gene_range, 0});
+    }
+    backend.set_ga_parameters(*batch, parameters);
+    ThreadPool& threads = backend.threads();
+    Result result;
+    result.backend = backend.name();
+
+    // The initial population: the best N of oversample x N candidates, which are generated, costed and dropped.
+    std::vector<float> round_costs(shape.chromosome_count());
+    std::vector<std::vector<std::pair<float, std::uint32_t>>> candidates(shape.populations);
+    for (std::uint32_t round = 0; round < config.oversample; ++round) {
+        backend.score_initial_candidates(*batch, round, round_costs);
+        for (std::uint32_t p = 0; p < shape.populations; ++p)
+            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back({round_costs[std::size_t(p) * n + c], round * n + c});
+    }
+    std::vector<std::uint32_t> chosen(shape.chromosome_count());
+    threads.parallel_for(shape.populations, [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t p = begin; p < end; ++p) {
+            std::partial_sort(candidates[p].begin(), candidates[p].begin() + n, candidates[p].end());
+            for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = candidates[p][c].second;
+        }
+    });
+    candidates.clear();
+    std::vector<float> costs(shape.chromosome_count());
+    backend.write_initial_population(*batch, chosen, costs);
+    result.evaluations += std::uint64_t(config.oversample + 1) * shape.chromosome_count();
+
+    std::vector<PopulationState> states(shape.populations);
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        states[p].costs.assign(costs.begin() + std::ptrdiff_t(p) * n, costs.begin() + std::ptrdiff_t(p + 1) * n);
+        states[p].order.resize(n);
+        rank(states[p]);
+        record_best(states[p], config);
+    }
+    auto running_count = [&] {
+        return std::uint32_t(std::count_if(states.begin(), states.end(), [](const auto& s) { return s.running; }));
+    };
+    if (progress) progress(0, running_count());
+
+    const std::uint32_t kept = config.kept();
+    const std::uint32_t children_per_population = config.children();
+    std::vector<ChildRecord> children;
+    std::vector<float> child_costs;
+    std::vector<std::uint32_t> running;
+    for (std::uint32_t generation = 1; generation <= config.max_generations; ++generation) {
+        running.clear();
+        for (std::uint32_t p = 0; p < shape.populations; ++p) {
+            if (states[p].running) running.push_back(p);
+        }
+        if (running.empty()) break;
+        children.resize(running.size() * children_per_population);
+        child_costs.resize(children.size());
+        threads.parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t r = begin; r < end; ++r) {
+                const std::uint32_t p = running[r];
+                const PopulationState& state = states[p];
+                std::vector<float> kept_costs(kept);
+                for (std::uint32_t i = 0; i < kept; ++i) kept_costs[i] = state.costs[state.order[i]];
+                HostStream random(config.seed, 0, p, kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
+                const Setting& setting = config.settings[p / clusters / config.trials];
+                const auto pairs = choose_pairs(setting.pairing, kept_costs, state.costs[state.order[kept]],
+                                                (children_per_population + 1) / 2, config.tournament_size, random);
+                for (std::uint32_t j = 0; j < children_per_population; ++j) {
+                    children[r * children_per_population + j] = {p, state.order[kept + j], state.order[pairs[j / 2].first],
+                                                                 state.order[pairs[j / 2].second], j};
+                }
+            }
+        });
+        backend.breed(*batch, generation, children, child_costs);
+        result.evaluations += children.size();
+        result.bytes_to_backend += children.size() * 16;
+        result.bytes_from_backend += children.size() * 4;
+        threads.parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t r = begin; r < end; ++r) {
+                PopulationState& state = states[running[r]];
+                for (std::uint32_t j = 0; j < children_per_population; ++j) {
+                    const ChildRecord& child = children[r * children_per_population + j];
+                    state.costs[child.chromosome] = child_costs[r * children_per_population + j];
+                }
+                state.result.generations = generation;
+                rank(state);
+                record_best(state, config);
+            }
+        });
+        if (progress) progress(generation, running_count());
+    }
+
+    // The learnt motion of every trial, from its populations' best chromosomes: the one download of genes.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
+    for (std::uint32_t p = 0; p < shape.populations; ++p) best.push_back({p, states[p].order[0]});
+    const std::vector<float> best_genes = backend.read_chromosomes(*batch, best);
+    const std::uint32_t t_count = reference.transforms();
+    for (std::uint32_t run_index = 0; run_index < runs; ++run_index) {
+        TrialResult trial;
+        trial.setting = config.settings[run_index / config.trials];
+        trial.trial = run_index % config.trials;
+        trial.learned = reference;
+        std::vector<float> pose = reference.start;
+        std::size_t curve_length = 0;
+        for (std::uint32_t k = 0; k < clusters; ++k) {
+            const PopulationResult& population = states[run_index * clusters + k].result;
+            trial.steps = std::max(trial.steps, population.generations);
+            curve_length = std::max(curve_length, population.best_cost_curve.size());
+        }
+        trial.cost_curve.assign(curve_length, 0.0f);
+        for (std::uint32_t k = 0; k < clusters; ++k) {
+            const std::uint32_t p = run_index * clusters + k;
+            const PopulationResult& population = states[p].result;
+            trial.cost += population.best_cost / float(clusters);
+            for (std::size_t g = 0; g < curve_length; ++g) {
+                // A stopped population keeps its last best cost.
+                trial.cost_curve[g] += population.best_cost_curve[std::min(g, population.best_cost_curve.size() - 1)] / float(clusters);
+            }
+            const float* genes = best_genes.data() + std::size_t(p) * shape.genes;
+            for (std::uint32_t g = 0; g < shape.genes; ++g) {
+                const std::uint32_t frame = k + g / t_count;
+                const std::uint32_t t = g % t_count;
+                pose[t] += genes[g];
+                trial.learned.values[std::size_t(frame) * t_count + t] = pose[t];
+            }
+        }
+        double error = 0;
+        for (std::size_t i = 0; i < reference.values.size(); ++i) error += std::abs(trial.learned.values[i] - reference.values[i]);
+        trial.motion_error = float(error / double(reference.values.size()));
+        result.trials.push_back(std::move(trial));
+    }
+    for (PopulationState& state : states) result.populations.push_back(std::move(state.result));
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    return result;
+}
+
+}  // namespace pe::ga

@@ -1,0 +1,89 @@
+// The paper's GA controller (section 4) as a batched engine: every population of every setting and trial (and,
+// in the clustered layout, every frame cluster) evolves in one batch. Mating, mutation and costs run in the
+// backend; sorting, natural selection and pairing run on the host over all cores.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "backend.hpp"
+#include "ga/pairing.hpp"
+#include "motion/reference.hpp"
+
+namespace pe::ga {
+
+enum class Mating { two_point, uniform, blend };
+Mating parse_mating(const std::string& name);
+std::string to_string(Mating mating);
+
+// Clustered: the paper's layout, one population per frame, each chromosome the T increments of its frame.
+// Whole motion: one population, each chromosome all F x T increments.
+enum class Layout { clustered, whole_motion };
+Layout parse_layout(const std::string& name);
+std::string to_string(Layout layout);
+
+// One cell of the paper's tables.
+struct Setting {
+    Pairing pairing = Pairing::random;
+    Mating mating = Mating::blend;
+};
+
+struct Config {
+    std::uint32_t population = 320;         // N
+    double keep_fraction = 0.5;             // natural selection keeps the best round(keep * N)
+    std::uint32_t oversample = 2;           // the first population is the best N of oversample x N
+    std::vector<Setting> settings = {Setting{}};
+    std::uint32_t trials = 1;               // independent runs of every setting
+    float blend_rate = -1.0f;               // b of Eq. 3 in [0, 1]; negative: drawn per gene
+    double mutation_rate = 0.05;
+    std::uint32_t tournament_size = 2;
+    double acceptable_cost = 1.5;           // AC: a population stops once its best cost is below it
+    std::uint32_t max_generations = 100;    // MI
+    Layout layout = Layout::clustered;
+    CostKind cost = CostKind::mean_absolute;
+    std::uint64_t seed = 1;
+
+    std::uint32_t kept() const;             // Nk
+    std::uint32_t children() const { return population - kept(); }
+    // Throws InputError naming the first impossible value.
+    void validate() const;
+};
+
+struct PopulationResult {
+    std::uint32_t generations = 0;          // bred before stopping (the paper's "steps")
+    float best_cost = 0;
+    std::vector<float> best_cost_curve;     // after the initial population, then after each generation
+};
+
+// A trial: one population (whole motion) or the F cluster populations of one run (clustered).
+struct TrialResult {
+    Setting setting;
+    std::uint32_t trial = 0;
+    std::uint32_t steps = 0;                // clustered: the generations of its slowest cluster
+    float cost = 0;                         // the best cost (clustered: the mean of its clusters' best costs)
+    std::vector<float> cost_curve;          // the same, after the initial population and each generation
+    motion::Reference learned;              // the best chromosomes' motion, increments summed from the start pose
+    float motion_error = 0;                 // mean |learned - original| over every frame and transform
+};
+
+struct Result {
+    std::vector<TrialResult> trials;        // setting-major, then trial
+    std::vector<PopulationResult> populations;
+    std::uint64_t evaluations = 0;          // chromosomes generated and costed
+    std::uint64_t bytes_to_backend = 0;     // child records sent over the run
+    std::uint64_t bytes_from_backend = 0;   // costs read back over the run
+    double seconds = 0;                     // the whole run, set-up included
+    std::string backend;
+};
+
+// Called after the initial population and after each generation: (generation, populations still running).
+using Progress = std::function<void(std::uint32_t, std::uint32_t)>;
+
+Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress = {});
+
+// The targets the layout measures chromosomes against: clustered, row f starts from the original pose of frame
+// f - 1 (the start pose for f = 0) and compares with frame f; whole motion, one row from the start pose.
+Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs);
+
+}  // namespace pe::ga

@@ -1,0 +1,56 @@
+// The GA's per-gene math: random streams, mating and mutation. Each random draw is a Philox word addressed by
+// (seed; block, index, population, generation and purpose), so a child's genes are the same on every backend
+// and can be recomputed anywhere.
+#ifndef POPENGINE_KERNELS_GA_H
+#define POPENGINE_KERNELS_GA_H
+#include "common.h"
+#include "philox.h"
+
+// The fourth counter word: generation << 2 | purpose (generation 0 is the initial population).
+const uint PURPOSE_INITIAL_GENES = 0u;
+const uint PURPOSE_PAIR_DRAWS = 1u;   // crossover points, uniform-crossover masks, blend factors of a pair
+const uint PURPOSE_MUTATION = 2u;
+const uint PURPOSE_PAIRING = 3u;      // the host's parent choices
+
+const uint MATING_TWO_POINT = 0u;
+const uint MATING_UNIFORM = 1u;
+const uint MATING_BLEND = 2u;
+
+uint stream_tag(uint generation, uint purpose) { return (generation << 2u) | purpose; }
+
+// Consecutive words of one Philox counter sequence: block after block, four words each.
+struct Stream {
+    uvec4 counter;
+    uvec2 key;
+    uvec4 words;
+    uint next;
+};
+
+Stream stream_begin(uvec2 key, uint index, uint population, uint tag) {
+    Stream s;
+    s.counter = uvec4(0u, index, population, tag);
+    s.key = key;
+    s.words = philox4x32_10(s.counter, key);
+    s.next = 0u;
+    return s;
+}
+
+uint stream_word(Stream s) { return s.words[s.next]; }
+
+Stream stream_advance(Stream s) {
+    s.next += 1u;
+    if (s.next == 4u) {
+        s.counter.x += 1u;
+        s.words = philox4x32_10(s.counter, s.key);
+        s.next = 0u;
+    }
+    return s;
+}
+
+// Two-point crossover: the genes in [first, second) come from the other parent.
+bool crossover_takes_other(uint g, uint first_cut, uint second_cut) { return g >= first_cut && g < second_cut; }
+
+// The paper's Eq. 3: child = b * father + (1 - b) * mother; the sibling takes the parents the other way round.
+float blend(float b, float father, float mother) { return b * father + (1.0f - b) * mother; }
+
+#endif

@@ -1,0 +1,59 @@
+#version 450
+// The initial population, generated from counters and never stored beyond what is kept. Score mode (WRITE = 0)
+// costs candidate round*N + c for every slot c; write mode (WRITE = 1) regenerates the candidate the host
+// chose for each slot, writes its genes and its cost.
+#extension GL_GOOGLE_include_directive : require
+#include "layout.h"
+#include "cost.h"
+#include "ga.h"
+
+layout(local_size_x_id = 0) in;                 // tile width
+layout(constant_id = 1) const uint GENES = 150u;
+layout(constant_id = 2) const uint TRANSFORMS = 6u;
+layout(constant_id = 3) const uint COST_KIND = 0u;
+layout(constant_id = 4) const uint WRITE = 0u;
+
+layout(std430, binding = 0) buffer Genes { float genes[]; };
+layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
+layout(std430, binding = 2) readonly buffer Targets { float targets[]; };
+layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; };
+layout(std430, binding = 4) readonly buffer Chosen { uint chosen[]; };          // write mode: candidate per slot
+layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };     // per population: .z = gene range
+
+layout(push_constant) uniform Push {
+    uint first_tile;
+    uint tiles_per_population;
+    uint chromosomes;
+    uint round;
+    uint key_low;
+    uint key_high;
+} push;
+
+void main() {
+    uint tile = gl_WorkGroupID.x;
+    uint lane = gl_LocalInvocationID.x;
+    uint global_tile = push.first_tile + tile;
+    uint population = global_tile / push.tiles_per_population;
+    uint chromosome = (global_tile % push.tiles_per_population) * gl_WorkGroupSize.x + lane;
+    if (chromosome >= push.chromosomes) return;
+    uint slot = chromosome_index(tile, lane, gl_WorkGroupSize.x);
+    uint candidate = WRITE == 1u ? chosen[slot] : push.round * push.chromosomes + chromosome;
+    float range = uintBitsToFloat(settings[population].z);
+
+    Stream stream = stream_begin(uvec2(push.key_low, push.key_high), candidate, population,
+                                 stream_tag(0u, PURPOSE_INITIAL_GENES));
+    uint row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
+    float pose[TRANSFORMS];
+    for (uint t = 0u; t < TRANSFORMS; ++t) pose[t] = targets[row + t];
+    float sum = 0.0;
+    for (uint g = 0u; g < GENES; g += TRANSFORMS) {
+        for (uint t = 0u; t < TRANSFORMS; ++t) {
+            float gene = philox_symmetric(stream_word(stream), range);
+            stream = stream_advance(stream);
+            if (WRITE == 1u) genes[gene_index(tile, lane, g + t, GENES, gl_WorkGroupSize.x)] = gene;
+            pose[t] += gene;
+            sum += cost_term(COST_KIND, pose[t], targets[row + TRANSFORMS + g + t]);
+        }
+    }
+    costs[slot] = cost_finish(COST_KIND, sum, GENES);
+}

@@ -1,0 +1,174 @@
+// The GA kernels through the Backend interface, on both backends: hand-checked mating, mutation frequency.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "backend.hpp"
+#include "kernel_math.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using pe::ChildRecord;
+
+const std::uint32_t kGenes = 6;
+const std::vector<float> kFather = {1, 2, 3, 4, 5, 6};
+const std::vector<float> kMother = {11, 12, 13, 14, 15, 16};
+
+std::vector<std::unique_ptr<pe::Backend>> both_backends() {
+    std::vector<std::unique_ptr<pe::Backend>> backends;
+    backends.push_back(pe::make_cpu_backend(0));
+    backends.push_back(pe::make_vulkan_backend(std::nullopt));
+    return backends;
+}
+
+struct Family {
+    std::unique_ptr<pe::Batch> batch;
+    std::vector<float> child, sibling;
+};
+
+// Population of 4: father in slot 0, mother in slot 1, the two siblings bred into slots 2 and 3.
+Family breed_family(pe::Backend& backend, std::uint32_t mating, float blend_rate, double mutation_rate,
+                    std::uint64_t seed = 42, std::uint32_t generation = 1) {
+    const pe::BatchShape shape{1, 4, kGenes};
+    Family family;
+    family.batch = backend.create_batch(shape, pe::test::random_targets(1, kGenes, kGenes, 1, 3));
+    std::vector<float> genes = kFather;
+    genes.insert(genes.end(), kMother.begin(), kMother.end());
+    genes.resize(4 * kGenes, 0.0f);
+    backend.write_genes(*family.batch, genes);
+    pe::GaParameters parameters;
+    parameters.seed = seed;
+    parameters.populations = {{mating, blend_rate, 100.0f, 0}};
+    parameters.mutation_skips = pe::mutation_skip_table(mutation_rate, kGenes);
+    backend.set_ga_parameters(*family.batch, parameters);
+    const ChildRecord children[] = {{0, 2, 0, 1, 0}, {0, 3, 0, 1, 1}};
+    float costs[2];
+    backend.breed(*family.batch, generation, children, costs);
+    std::vector<float> all = backend.read_genes(*family.batch);
+    family.child.assign(all.begin() + 2 * kGenes, all.begin() + 3 * kGenes);
+    family.sibling.assign(all.begin() + 3 * kGenes, all.end());
+    std::vector<float> recomputed(4);
+    backend.evaluate(*family.batch, recomputed);
+    EXPECT_FLOAT_EQ(costs[0], recomputed[2]) << "a child's fused cost equals its cost evaluated afresh";
+    EXPECT_FLOAT_EQ(costs[1], recomputed[3]);
+    return family;
+}
+
+TEST(GaKernels, PaperCrossoverExampleSwapsGenesThreeAndFour) {
+    // The paper: left index 3, right index 4 (1-based): Offspring1 = {p11, p12, p23, p24, p15, ...}.
+    std::vector<float> offspring;
+    for (std::uint32_t g = 0; g < kGenes; ++g) {
+        offspring.push_back(pe::kernel::crossover_takes_other(g, 2, 4) ? kMother[g] : kFather[g]);
+    }
+    EXPECT_EQ(offspring, (std::vector<float>{1, 2, 13, 14, 5, 6}));
+}
+
+TEST(GaKernels, TwoPointCrossoverSwapsOneSegmentBetweenSiblings) {
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+            Family family = breed_family(*backend, pe::kernel::MATING_TWO_POINT, 0.0f, 0.0, seed);
+            // The cut points the backend must have drawn: the first two words of the pair's stream.
+            pe::kernel::Stream pair = pe::kernel::stream_begin(
+                {std::uint32_t(seed), 0u}, 0, 0, pe::kernel::stream_tag(1, pe::kernel::PURPOSE_PAIR_DRAWS));
+            std::uint32_t first = pe::kernel::stream_word(pair) % (kGenes + 1);
+            std::uint32_t second = pe::kernel::stream_word(pe::kernel::stream_advance(pair)) % (kGenes + 1);
+            if (first > second) std::swap(first, second);
+            for (std::uint32_t g = 0; g < kGenes; ++g) {
+                const bool swapped = g >= first && g < second;
+                EXPECT_EQ(family.child[g], swapped ? kMother[g] : kFather[g]) << "seed " << seed << " gene " << g;
+                EXPECT_EQ(family.sibling[g], swapped ? kFather[g] : kMother[g]) << "seed " << seed << " gene " << g;
+            }
+        }
+    }
+}
+
+TEST(GaKernels, BlendAtZeroOneAndHalf) {
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        Family at_zero = breed_family(*backend, pe::kernel::MATING_BLEND, 0.0f, 0.0);
+        EXPECT_EQ(at_zero.child, kMother);   // b = 0: child = mother
+        EXPECT_EQ(at_zero.sibling, kFather);
+        Family at_one = breed_family(*backend, pe::kernel::MATING_BLEND, 1.0f, 0.0);
+        EXPECT_EQ(at_one.child, kFather);
+        EXPECT_EQ(at_one.sibling, kMother);
+        Family at_half = breed_family(*backend, pe::kernel::MATING_BLEND, 0.5f, 0.0);
+        for (std::uint32_t g = 0; g < kGenes; ++g) {
+            EXPECT_FLOAT_EQ(at_half.child[g], (kFather[g] + kMother[g]) / 2);
+            EXPECT_FLOAT_EQ(at_half.sibling[g], (kFather[g] + kMother[g]) / 2);
+        }
+        Family per_gene = breed_family(*backend, pe::kernel::MATING_BLEND, -1.0f, 0.0);
+        for (std::uint32_t g = 0; g < kGenes; ++g) {
+            EXPECT_GE(per_gene.child[g], kFather[g]);
+            EXPECT_LE(per_gene.child[g], kMother[g]);
+            EXPECT_NEAR(per_gene.child[g] + per_gene.sibling[g], kFather[g] + kMother[g], 1e-4);
+        }
+    }
+}
+
+TEST(GaKernels, UniformCrossoverTakesEachGeneFromOneParentAndTheSiblingTheOther) {
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        int from_mother = 0;
+        for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+            Family family = breed_family(*backend, pe::kernel::MATING_UNIFORM, 0.0f, 0.0, seed);
+            for (std::uint32_t g = 0; g < kGenes; ++g) {
+                const bool mother = family.child[g] == kMother[g];
+                EXPECT_TRUE(mother || family.child[g] == kFather[g]);
+                EXPECT_EQ(family.sibling[g], mother ? kFather[g] : kMother[g]);
+                from_mother += mother;
+            }
+        }
+        // 240 fair coin flips: 120 +- 4 standard deviations (7.75 each).
+        EXPECT_NEAR(from_mother, 120, 31);
+    }
+}
+
+// With both parents equal, a child gene differs from them only where it was mutated.
+TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
+    const std::uint32_t n = 2000;
+    const std::uint32_t genes = 150;
+    const double rate = 0.05;
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const pe::BatchShape shape{1, n, genes};
+        auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, 6, 1, 9));
+        std::vector<float> parents(shape.chromosome_count() * genes, 0.25f);
+        backend->write_genes(*batch, parents);
+        pe::GaParameters parameters;
+        parameters.seed = 7;
+        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 3.0f, 0}};
+        parameters.mutation_skips = pe::mutation_skip_table(rate, genes);
+        backend->set_ga_parameters(*batch, parameters);
+        std::vector<ChildRecord> children;
+        for (std::uint32_t j = 0; j < n - 2; ++j) children.push_back({0, 2 + j, 0, 1, j});
+        std::vector<float> costs(children.size());
+        backend->breed(*batch, 1, children, costs);
+        const std::vector<float> after = backend->read_genes(*batch);
+        std::uint64_t mutated = 0;
+        for (std::size_t i = 2 * genes; i < after.size(); ++i) {
+            mutated += after[i] != 0.25f;
+            EXPECT_GE(after[i], -3.0f);
+            EXPECT_LT(after[i], 3.0f);
+        }
+        const double trials = double(n - 2) * genes;
+        const double sigma = std::sqrt(trials * rate * (1 - rate));
+        EXPECT_NEAR(double(mutated), trials * rate, 5 * sigma);
+        EXPECT_EQ(after[0], 0.25f) << "parents are never mutated";
+    }
+}
+
+TEST(GaKernels, MutationSkipTableEdges) {
+    const std::vector<std::uint32_t> never = pe::mutation_skip_table(0.0, 10);
+    const std::vector<std::uint32_t> always = pe::mutation_skip_table(1.0, 10);
+    for (std::uint32_t k = 0; k < 10; ++k) {
+        EXPECT_EQ(never[k], 0u);             // every 31-bit word is >= 0: skip past the last gene
+        EXPECT_EQ(always[k], 1u << 31);      // no 31-bit word reaches 2^31: skip nothing
+    }
+    const std::vector<std::uint32_t> half = pe::mutation_skip_table(0.5, 3);
+    EXPECT_EQ(half[0], 1u << 30);            // P(skip <= 0) = 0.5
+    EXPECT_EQ(half[1], 3u << 29);            // P(skip <= 1) = 0.75
+}
+
+}  // namespace

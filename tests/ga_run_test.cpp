@@ -1,0 +1,148 @@
+// The GA engine end to end: determinism, CPU == Vulkan across every pairing x mating, elitism, convergence,
+// and refusal of impossible configurations.
+#include <gtest/gtest.h>
+
+#include "errors.hpp"
+#include "ga/ga.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using pe::ga::Config;
+using pe::ga::Layout;
+using pe::ga::Mating;
+using pe::ga::Pairing;
+
+std::vector<pe::ga::Setting> every_setting() {
+    std::vector<pe::ga::Setting> settings;
+    for (Pairing pairing : {Pairing::top_bottom, Pairing::random, Pairing::rank_weighted, Pairing::cost_weighted,
+                            Pairing::tournament})
+        for (Mating mating : {Mating::two_point, Mating::uniform, Mating::blend}) settings.push_back({pairing, mating});
+    return settings;
+}
+
+Config small_config(Layout layout) {
+    Config config;
+    config.population = 24;
+    config.settings = every_setting();
+    config.trials = 2;
+    config.max_generations = 6;
+    config.acceptable_cost = 0.0;   // run every generation
+    config.layout = layout;
+    config.seed = 2024;
+    return config;
+}
+
+// lavapipe and the -ffp-contract=off C++ agree bit for bit; a GPU that fuses multiply-adds may differ in the
+// last bits of a blend, and a rank could then flip: the bound holds for lavapipe and the CPU.
+constexpr float kCostBound = 1e-5f;
+
+void expect_same_results(const pe::ga::Result& a, const pe::ga::Result& b) {
+    ASSERT_EQ(a.populations.size(), b.populations.size());
+    for (std::size_t p = 0; p < a.populations.size(); ++p) {
+        EXPECT_EQ(a.populations[p].generations, b.populations[p].generations) << "population " << p;
+        ASSERT_EQ(a.populations[p].best_cost_curve.size(), b.populations[p].best_cost_curve.size());
+        for (std::size_t g = 0; g < a.populations[p].best_cost_curve.size(); ++g) {
+            const float x = a.populations[p].best_cost_curve[g];
+            const float y = b.populations[p].best_cost_curve[g];
+            ASSERT_NEAR(x, y, kCostBound * std::max(1.0f, std::abs(x))) << "population " << p << " generation " << g;
+        }
+    }
+    ASSERT_EQ(a.trials.size(), b.trials.size());
+    for (std::size_t t = 0; t < a.trials.size(); ++t) {
+        for (std::size_t i = 0; i < a.trials[t].learned.values.size(); ++i) {
+            ASSERT_NEAR(a.trials[t].learned.values[i], b.trials[t].learned.values[i], 1e-3) << "trial " << t;
+        }
+    }
+}
+
+TEST(GaRun, CpuAndVulkanAgreeForEveryPairingAndMating) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    for (Layout layout : {Layout::clustered, Layout::whole_motion}) {
+        SCOPED_TRACE(pe::ga::to_string(layout));
+        auto cpu = pe::make_cpu_backend(0);
+        auto vulkan = pe::make_vulkan_backend(std::nullopt);
+        expect_same_results(pe::ga::run(*cpu, reference, small_config(layout)),
+                            pe::ga::run(*vulkan, reference, small_config(layout)));
+    }
+}
+
+TEST(GaRun, TheSameSeedGivesTheSameRunAndAnotherSeedAnother) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    auto cpu = pe::make_cpu_backend(0);
+    Config config = small_config(Layout::clustered);
+    const pe::ga::Result first = pe::ga::run(*cpu, reference, config);
+    const pe::ga::Result again = pe::ga::run(*cpu, reference, config);
+    for (std::size_t p = 0; p < first.populations.size(); ++p) {
+        EXPECT_EQ(first.populations[p].best_cost_curve, again.populations[p].best_cost_curve);
+    }
+    config.seed = 2025;
+    const pe::ga::Result other = pe::ga::run(*cpu, reference, config);
+    EXPECT_NE(first.populations[0].best_cost_curve, other.populations[0].best_cost_curve);
+}
+
+TEST(GaRun, TheBestCostNeverIncreases) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    auto cpu = pe::make_cpu_backend(0);
+    const pe::ga::Result result = pe::ga::run(*cpu, reference, small_config(Layout::whole_motion));
+    for (const auto& population : result.populations) {
+        for (std::size_t g = 1; g < population.best_cost_curve.size(); ++g) {
+            EXPECT_LE(population.best_cost_curve[g], population.best_cost_curve[g - 1]);
+        }
+    }
+}
+
+TEST(GaRun, ConvergesOnASyntheticWalk) {
+    const pe::motion::Reference reference = pe::test::walk_reference(25, 6);
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    Config config;
+    config.population = 320;
+    config.settings = {{Pairing::random, Mating::blend}};
+    config.max_generations = 100;
+    config.acceptable_cost = 0.1;
+    const pe::ga::Result result = pe::ga::run(*vulkan, reference, config);
+    const pe::ga::TrialResult& trial = result.trials[0];
+    for (const auto& cluster : result.populations) EXPECT_LT(cluster.best_cost, 0.1f);   // every cluster reached AC
+    EXPECT_LT(trial.cost, trial.cost_curve.front() / 10);
+    EXPECT_LT(trial.steps, 100u);
+    EXPECT_LT(trial.motion_error, 0.1f * 25);            // chained over 25 frames, errors add up at worst
+}
+
+TEST(GaRun, StoppedPopulationsAreNotBredFurther) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    auto cpu = pe::make_cpu_backend(0);
+    Config config = small_config(Layout::clustered);
+    config.acceptable_cost = 1e9;   // every initial population is already good enough
+    const pe::ga::Result result = pe::ga::run(*cpu, reference, config);
+    for (const auto& population : result.populations) EXPECT_EQ(population.generations, 0u);
+    EXPECT_EQ(result.bytes_to_backend, 0u);
+}
+
+TEST(GaRun, RefusesImpossibleConfigurations) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    auto cpu = pe::make_cpu_backend(1);
+    auto refused = [&](auto change) {
+        Config config = small_config(Layout::clustered);
+        change(config);
+        EXPECT_THROW(pe::ga::run(*cpu, reference, config), pe::InputError);
+    };
+    refused([](Config& c) { c.population = 3; });
+    refused([](Config& c) { c.keep_fraction = 0.05; });    // keeps 1 of 24
+    refused([](Config& c) { c.keep_fraction = 1.0; });
+    refused([](Config& c) { c.mutation_rate = 1.5; });
+    refused([](Config& c) { c.mutation_rate = -0.1; });
+    refused([](Config& c) { c.blend_rate = 2.0f; });
+    refused([](Config& c) { c.acceptable_cost = -1.0; });
+    refused([](Config& c) { c.max_generations = 0; });
+    refused([](Config& c) { c.tournament_size = 13; });     // more than the 12 survivors
+    refused([](Config& c) { c.settings.clear(); });
+    pe::motion::Reference still = reference;
+    for (float& v : still.values) v = 0.0f;
+    for (float& v : still.start) v = 0.0f;
+    EXPECT_THROW(pe::ga::run(*cpu, still, small_config(Layout::clustered)), pe::InputError);
+    Config huge = small_config(Layout::whole_motion);
+    huge.population = 200000000;                            // 15 settings x 2 trials x 2e8 x 30 genes: terabytes
+    EXPECT_THROW(pe::ga::run(*cpu, reference, huge), pe::ResourceError);
+}
+
+}  // namespace
