@@ -15,6 +15,7 @@ using namespace glm;
 #include "../kernels/philox.h"
 #include "../kernels/cost.h"
 #include "../kernels/layout.h"
+#include "../kernels/ql.h"
 #include "../kernels/ga.h"
 }  // namespace
 }  // namespace pe::kernel

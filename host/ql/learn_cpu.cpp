@@ -1,0 +1,58 @@
+// The CPU twin of shaders/ql.comp: the same kernels/ql.h per learner, threaded over all learners of the batch.
+// A learner's table (F x A floats, 4 KB for the rotations) stays in the worker's L1 for the whole run.
+#include <algorithm>
+#include <chrono>
+
+#include "kernel_math.hpp"
+#include "ql/learners.hpp"
+#include "thread_pool.hpp"
+
+namespace pe::ql {
+
+Learned learn_on_cpu(ThreadPool& threads, const Problem& problem, const Config& config) {
+    const std::uint32_t frames = problem.frames, transforms = problem.transforms, characters = config.characters;
+    const std::uint64_t learners = std::uint64_t(characters) * transforms;
+    Learned learned;
+    learned.learner_errors.resize(std::size_t(config.iterations) * learners);
+    learned.policies.resize(learners * frames);
+    if (config.keep_q_tables) learned.q_tables.assign(learners * frames * problem.max_actions, 0.0f);
+    const glm::uvec2 key(std::uint32_t(config.seed), std::uint32_t(config.seed >> 32));
+
+    const auto start = std::chrono::steady_clock::now();
+    threads.parallel_for(learners, [&](std::uint64_t begin, std::uint64_t end) {
+        std::vector<float> q(std::size_t(frames) * problem.max_actions);
+        std::vector<std::uint32_t> path(frames);
+        for (std::uint64_t id = begin; id < end; ++id) {
+            const std::uint32_t character = std::uint32_t(id / transforms), transform = std::uint32_t(id % transforms);
+            const kernel::QlLearner learner{q.data(),
+                                            path.data(),
+                                            problem.original.data() + transform,
+                                            transforms,
+                                            problem.action_values.data() + std::size_t(transform) * problem.max_actions,
+                                            problem.action_counts[transform],
+                                            frames,
+                                            problem.start[transform]};
+            std::fill(q.begin(), q.end(), 0.0f);
+            for (std::uint32_t i = 0; i < config.iterations; ++i) {
+                const float epsilon = kernel::ql_epsilon(i, config.iterations, config.epsilon_first, config.epsilon_last);
+                for (std::uint32_t step = 0; step < config.steps; ++step) {
+                    kernel::ql_episode(learner, key, i * config.steps + step, character, transform, epsilon,
+                                       config.alpha, config.gamma, config.lambda);
+                }
+                learned.learner_errors[(std::size_t(i) * transforms + transform) * characters + character] =
+                    kernel::ql_greedy_rollout(learner);
+            }
+            std::copy(path.begin(), path.end(), learned.policies.begin() + id * frames);
+            if (config.keep_q_tables) {
+                for (std::uint32_t s = 0; s < frames; ++s) {
+                    std::copy_n(q.begin() + std::size_t(s) * learner.actions, learner.actions,
+                                learned.q_tables.begin() + (id * frames + s) * problem.max_actions);
+                }
+            }
+        }
+    });
+    learned.learn_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return learned;
+}
+
+}  // namespace pe::ql

@@ -1,0 +1,202 @@
+#include "ql/ql.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "errors.hpp"
+#include "ql/learners.hpp"
+
+namespace pe::ql {
+namespace {
+
+bool is_translation(const std::string& channel) {
+    const std::string suffix = "position";
+    return channel.size() >= suffix.size() && channel.compare(channel.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+void check_actions(const char* what, std::uint32_t count) {
+    if (count < 2) throw InputError(std::string("ql: ") + what + " must be at least 2, got " + std::to_string(count));
+}
+
+void check_reference(const motion::Reference& reference, const Config& config) {
+    const std::uint32_t transforms = reference.transforms();
+    if (transforms == 0 || reference.frames == 0) throw InputError("ql: the reference has no frames or no channels");
+    if (reference.start.size() != transforms || reference.values.size() != std::size_t(reference.frames) * transforms) {
+        throw InputError("ql: the reference's start or values do not match its " + std::to_string(transforms) +
+                         " channels x " + std::to_string(reference.frames) + " frames");
+    }
+    const auto finite = [](float v) { return std::isfinite(v); };
+    if (!std::all_of(reference.start.begin(), reference.start.end(), finite) ||
+        !std::all_of(reference.values.begin(), reference.values.end(), finite)) {
+        throw InputError("ql: the reference holds a value that is not a finite number");
+    }
+    if (!config.action_values.empty() && config.action_values.size() != transforms) {
+        throw InputError("ql: " + std::to_string(config.action_values.size()) + " action value sets given for " +
+                         std::to_string(transforms) + " channels");
+    }
+    // Episode e, frame f draws Philox block e * ceil(F/2) + f/2: every block of a run must have its own counter.
+    const std::uint64_t blocks = std::uint64_t(config.iterations) * config.steps * ((reference.frames + 1) / 2);
+    if (blocks > std::numeric_limits<std::uint32_t>::max()) {
+        throw InputError("ql: iterations x steps x frames is too large for the random streams (" +
+                         std::to_string(blocks) + " Philox blocks per learner, at most 2^32)");
+    }
+}
+
+Problem problem_of(const motion::Reference& reference, const std::vector<std::vector<float>>& values) {
+    Problem problem;
+    problem.frames = reference.frames;
+    problem.transforms = reference.transforms();
+    for (const auto& set : values) problem.max_actions = std::max(problem.max_actions, std::uint32_t(set.size()));
+    problem.start = reference.start;
+    problem.original = reference.values;
+    problem.action_values.assign(std::size_t(problem.transforms) * problem.max_actions, 0.0f);
+    for (std::uint32_t t = 0; t < problem.transforms; ++t) {
+        std::copy(values[t].begin(), values[t].end(), problem.action_values.begin() + std::size_t(t) * problem.max_actions);
+        problem.action_counts.push_back(std::uint32_t(values[t].size()));
+    }
+    return problem;
+}
+
+// The results live in host memory on both backends; a batch whose results cannot fit is refused up front.
+void check_host_memory(const Config& config, const Problem& problem) {
+    const std::uint64_t per_character =
+        std::uint64_t(problem.transforms) *
+            (config.iterations + problem.frames + (config.keep_q_tables ? problem.frames * problem.max_actions : 0)) +
+        config.iterations;
+    const std::uint64_t needed = std::uint64_t(config.characters) * per_character * 4;
+    const std::uint64_t physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    if (needed > physical / 2) {
+        throw ResourceError("ql: the results of " + std::to_string(config.characters) + " characters need " +
+                            std::to_string(needed) + " bytes of host memory; this machine has " +
+                            std::to_string(physical) + " (at most half of it is used)");
+    }
+}
+
+}  // namespace
+
+void Config::validate() const {
+    if (characters == 0) throw InputError("ql: characters (B) must be at least 1");
+    if (iterations == 0) throw InputError("ql: iterations must be at least 1");
+    if (steps == 0) throw InputError("ql: steps must be at least 1");
+    if (!(alpha > 0.0f && alpha <= 1.0f)) throw InputError("ql: alpha must be in (0, 1], got " + std::to_string(alpha));
+    if (!(gamma >= 0.0f && gamma < 1.0f)) throw InputError("ql: gamma must be in [0, 1), got " + std::to_string(gamma));
+    if (!(lambda >= 0.0f && lambda <= 1.0f)) throw InputError("ql: lambda must be in [0, 1], got " + std::to_string(lambda));
+    if (!(epsilon_first >= 0.0f && epsilon_first <= 1.0f) || !(epsilon_last >= 0.0f && epsilon_last <= 1.0f)) {
+        throw InputError("ql: epsilon_first and epsilon_last must be in [0, 1]");
+    }
+    check_actions("translation actions", translation_actions);
+    check_actions("rotation actions", rotation_actions);
+    for (const auto& set : action_values) {
+        check_actions("an action value set's size", std::uint32_t(set.size()));
+        if (!std::all_of(set.begin(), set.end(), [](float v) { return std::isfinite(v); })) {
+            throw InputError("ql: an action value is not a finite number");
+        }
+    }
+}
+
+std::vector<std::vector<float>> action_values_for(const motion::Reference& reference, const Config& config) {
+    if (!config.action_values.empty()) return config.action_values;
+    std::vector<std::vector<float>> values(reference.transforms());
+    for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
+        float largest = 0.0f;
+        for (std::uint32_t f = 0; f < reference.frames; ++f) largest = std::max(largest, std::abs(reference.increment(f, t)));
+        const std::uint32_t count = is_translation(reference.channels[t]) ? config.translation_actions : config.rotation_actions;
+        const float spacing = largest / float(std::max<std::uint32_t>((count - 1) / 2, 1));
+        for (std::uint32_t k = 0; k < count; ++k) values[t].push_back(float(int(k) - int(count / 2)) * spacing);
+    }
+    return values;
+}
+
+motion::Reference Result::motion(const motion::Reference& reference, std::uint32_t character) const {
+    motion::Reference learned{reference.channels, reference.start, frames, {}};
+    learned.values.resize(std::size_t(frames) * transforms);
+    for (std::uint32_t t = 0; t < transforms; ++t) {
+        float value = reference.start[t];
+        for (std::uint32_t f = 0; f < frames; ++f) {
+            value += action_values[t][greedy_actions[(std::size_t(character) * transforms + t) * frames + f]];
+            learned.values[std::size_t(f) * transforms + t] = value;
+        }
+    }
+    return learned;
+}
+
+Result run(Backend& backend, const motion::Reference& reference, const Config& config) {
+    config.validate();
+    check_reference(reference, config);
+    Result result;
+    result.action_values = action_values_for(reference, config);
+    const Problem problem = problem_of(reference, result.action_values);
+    check_host_memory(config, problem);
+
+    vk::Context* context = backend.vulkan_context();
+    Learned learned = context ? learn_on_vulkan(*context, problem, config) : learn_on_cpu(backend.threads(), problem, config);
+
+    const std::uint32_t characters = config.characters, transforms = problem.transforms;
+    result.characters = characters;
+    result.transforms = transforms;
+    result.frames = problem.frames;
+    result.iterations = config.iterations;
+    result.max_actions = problem.max_actions;
+    result.greedy_actions = std::move(learned.policies);
+    result.q_tables = std::move(learned.q_tables);
+    result.learn_seconds = learned.learn_seconds;
+    result.device_seconds = learned.device_seconds;
+    result.q_updates = std::uint64_t(characters) * transforms * config.iterations * config.steps * problem.frames;
+
+    // Per character, the learners' sums in transform order: the same float sums on both backends.
+    const float values_per_character = float(problem.frames) * float(transforms);
+    result.character_errors.resize(std::size_t(config.iterations) * characters);
+    for (std::uint32_t i = 0; i < config.iterations; ++i) {
+        double sum = 0, smallest = std::numeric_limits<double>::infinity(), largest = 0;
+        for (std::uint32_t c = 0; c < characters; ++c) {
+            float error_sum = 0.0f;
+            for (std::uint32_t t = 0; t < transforms; ++t) {
+                error_sum += learned.learner_errors[(std::size_t(i) * transforms + t) * characters + c];
+            }
+            const float error = error_sum / values_per_character;
+            result.character_errors[std::size_t(i) * characters + c] = error;
+            sum += error;
+            smallest = std::min(smallest, double(error));
+            largest = std::max(largest, double(error));
+        }
+        result.error_mean.push_back(sum / characters);
+        result.error_min.push_back(smallest);
+        result.error_max.push_back(largest);
+    }
+    for (std::uint32_t c = 1; c < characters; ++c) {
+        if (result.final_error(c) < result.final_error(result.best_character)) result.best_character = c;
+    }
+    return result;
+}
+
+motion::Reference synthetic_walk(std::uint32_t frames) {
+    motion::Reference walk;
+    walk.channels = {"Hips.Zposition",       "Hips.Yposition",       "LeftUpLeg.Xrotation",
+                     "RightUpLeg.Xrotation", "LeftLeg.Xrotation",    "RightLeg.Xrotation"};
+    walk.frames = frames;
+    // Frame -1 is the start pose; the cycle's phase advances one F-th of a turn per frame.
+    const auto pose = [frames](int f) {
+        const double phase = 2.0 * std::numbers::pi * f / frames;
+        return std::vector<float>{
+            float(1.5 * f + 0.3 * std::sin(2.0 * phase)),                  // forward, with a little surge
+            float(90.0 + 1.0 * std::cos(2.0 * phase)),                     // the waist bobs twice a cycle
+            float(25.0 * std::sin(phase)),                                 // hips swing in opposition
+            float(25.0 * std::sin(phase + std::numbers::pi)),
+            float(30.0 * (1.0 - std::cos(phase + 0.5))),                   // knees flex 0..60 degrees
+            float(30.0 * (1.0 - std::cos(phase + 0.5 + std::numbers::pi))),
+        };
+    };
+    walk.start = pose(-1);
+    for (std::uint32_t f = 0; f < frames; ++f) {
+        const std::vector<float> values = pose(int(f));
+        walk.values.insert(walk.values.end(), values.begin(), values.end());
+    }
+    return walk;
+}
+
+}  // namespace pe::ql

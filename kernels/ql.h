@@ -1,0 +1,160 @@
+// One Q-learning node (the paper's section 5): Watkins Q(lambda) over the frames of one transformation.
+//
+// States are frames 0..F-1, visited in order; the episode ends after frame F-1's action (terminal value 0).
+// Action a adds action_value[a] to the learned value: learned(f) = learned(f-1) + action_value[a_f], with
+// learned(-1) = start. The reward of frame f's action is -|learned(f) - original(f)|.
+// A step is one episode (frame 0 to F-1: F Q-updates); an iteration is `steps` episodes at one exploration rate,
+// after which the greedy policy's motion is rolled out and its error recorded (host/ql/ql.hpp says more).
+//
+// Traces: every state is visited once per episode, so the non-zero eligibility traces are exactly the frames
+// visited since the last exploratory action, with E = (gamma*lambda)^(age). The episode's own path (the action
+// taken at each frame) is therefore the trace list; an update walks it back to the last cut, never the table.
+//
+// The same source runs per invocation in shaders/ql.comp (the table in shared memory) and per learner in the CPU
+// backend. The includer reaches one learner's data through these names:
+//   QL_Q(s, a)            the learner's Q value, an lvalue
+//   QL_PATH(f)            the action taken at frame f in the current episode (an lvalue; greedy after a rollout)
+//   QL_ORIGINAL(f)        the reference value at frame f
+//   QL_ACTION_VALUE(a)    the increment action a adds
+//   QL_ACTIONS, QL_FRAMES, QL_START
+//   QL_LEARNER_ONLY, QL_LEARNER_PARAM, QL_LEARNER_ARG   how the learner is passed (nothing in GLSL, where those
+//                         names are the shader's globals; a QlLearner in C++)
+#ifndef POPENGINE_KERNELS_QL_H
+#define POPENGINE_KERNELS_QL_H
+#include "common.h"
+#include "philox.h"
+
+#ifdef __cplusplus
+struct QlLearner {
+    float* q;                     // frames x actions, frame-major
+    uint* path;                   // frames
+    const float* original;        // original(f) = original[f * original_stride]
+    uint original_stride;
+    const float* action_values;   // actions
+    uint actions;
+    uint frames;
+    float start;
+};
+#define QL_Q(s, a) learner.q[(s) * learner.actions + (a)]
+#define QL_PATH(f) learner.path[f]
+#define QL_ORIGINAL(f) learner.original[(f) * learner.original_stride]
+#define QL_ACTION_VALUE(a) learner.action_values[a]
+#define QL_ACTIONS learner.actions
+#define QL_FRAMES learner.frames
+#define QL_START learner.start
+#define QL_LEARNER_ONLY QlLearner learner
+#define QL_LEARNER_PARAM QlLearner learner,
+#define QL_LEARNER_ARG learner,
+#endif
+
+// Distinguishes the QL streams of Philox counters from any other user of the same seed.
+const uint QL_RANDOM_STREAM = 0x514C0000u;
+
+// The four random words of frames 2j and 2j+1 of one episode of one learner: each decision spends two
+// (an exploration test and a uniform action), so one Philox block serves two frames.
+uvec4 ql_random_block(uvec2 key, uint episode, uint frame, uint character, uint transform, uint frames) {
+    uint blocks_per_episode = (frames + 1u) / 2u;
+    return philox4x32_10(uvec4(episode * blocks_per_episode + frame / 2u, character, transform, QL_RANDOM_STREAM), key);
+}
+
+uvec2 ql_decision_words(uvec4 block, uint frame) {
+    return (frame & 1u) == 0u ? uvec2(block.x, block.y) : uvec2(block.z, block.w);
+}
+
+// The exploration rate of an iteration: linear from `first` (iteration 0) to `last` (the final iteration).
+float ql_epsilon(uint iteration, uint iterations, float first, float last) {
+    if (iterations <= 1u) return first;
+    return first + (last - first) * (float(iteration) / float(iterations - 1u));
+}
+
+// Epsilon-greedy: with probability epsilon a uniform action (which may be the greedy one), else the greedy one.
+uint ql_epsilon_greedy(uint greedy, uvec2 words, float epsilon, uint actions) {
+    return philox_unit_float(words.x) < epsilon ? mul_hi(words.y, actions) : greedy;
+}
+
+float ql_reward(float learned, float original) {
+    return -abs(learned - original);
+}
+
+// The first action of the largest Q value at `frame`: ties go to the lowest index on both backends. Selects
+// rather than a branch: a new maximum is unpredictable, and the lanes of a workgroup stay converged.
+uint ql_greedy_action(QL_LEARNER_PARAM uint frame) {
+    uint best = 0u;
+    float best_q = QL_Q(frame, 0u);
+    for (uint a = 1u; a < QL_ACTIONS; ++a) {
+        float q = QL_Q(frame, a);
+        bool better = q > best_q;
+        best_q = better ? q : best_q;
+        best = better ? a : best;
+    }
+    return best;
+}
+
+// One episode of Watkins Q(lambda) (Sutton & Barto, 1998, Figure 7.14), updating the learner's Q table.
+// The next action is chosen before the update; it is exploratory when its Q value is below the maximum (a random
+// draw that ties the greedy value is greedy), and then the traces are cut: the update of this step still uses
+// the old traces, later updates reach back no further than the next frame.
+void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint transform, float epsilon, float alpha,
+                float gamma, float lambda) {
+    float decay = gamma * lambda;
+    uvec4 block = ql_random_block(key, episode, 0u, character, transform, QL_FRAMES);
+    uint action = ql_epsilon_greedy(ql_greedy_action(QL_LEARNER_ARG 0u), ql_decision_words(block, 0u), epsilon,
+                                    QL_ACTIONS);
+    float learned = QL_START;
+    uint trace_first = 0u;   // the oldest frame whose trace is non-zero
+    for (uint f = 0u; f < QL_FRAMES; ++f) {
+        learned += QL_ACTION_VALUE(action);
+        float target = ql_reward(learned, QL_ORIGINAL(f));
+        uint next_action = 0u;
+        bool next_explores = false;
+        uint next = f + 1u;
+        if (next < QL_FRAMES) {
+            uint greedy = ql_greedy_action(QL_LEARNER_ARG next);
+            float best = QL_Q(next, greedy);
+            if ((next & 1u) == 0u) block = ql_random_block(key, episode, next, character, transform, QL_FRAMES);
+            next_action = ql_epsilon_greedy(greedy, ql_decision_words(block, next), epsilon, QL_ACTIONS);
+            next_explores = QL_Q(next, next_action) < best;
+            target += gamma * best;
+        }
+        QL_PATH(f) = action;
+        // Frames after f are untouched here, so `best` above stays the maximum the next step sees.
+        float step = alpha * (target - QL_Q(f, action));
+        float trace = 1.0f;
+        for (uint k = next; k > trace_first; --k) {
+            uint s = k - 1u;
+            QL_Q(s, QL_PATH(s)) += step * trace;
+            trace *= decay;
+        }
+        if (next_explores) trace_first = next;
+        action = next_action;
+    }
+}
+
+// Rolls out the greedy policy from `start`, leaves its actions in QL_PATH and returns the sum over frames of
+// |learned - original|: this learner's share of the paper's Figure 8 error.
+float ql_greedy_rollout(QL_LEARNER_ONLY) {
+    float learned = QL_START;
+    float error_sum = 0.0f;
+    for (uint f = 0u; f < QL_FRAMES; ++f) {
+        uint action = ql_greedy_action(QL_LEARNER_ARG f);
+        QL_PATH(f) = action;
+        learned += QL_ACTION_VALUE(action);
+        error_sum += abs(learned - QL_ORIGINAL(f));
+    }
+    return error_sum;
+}
+
+#ifdef __cplusplus
+#undef QL_Q
+#undef QL_PATH
+#undef QL_ORIGINAL
+#undef QL_ACTION_VALUE
+#undef QL_ACTIONS
+#undef QL_FRAMES
+#undef QL_START
+#undef QL_LEARNER_ONLY
+#undef QL_LEARNER_PARAM
+#undef QL_LEARNER_ARG
+#endif
+
+#endif
