@@ -58,9 +58,21 @@ foreach(shader ${POPENGINE_SHADERS})
   list(APPEND POPENGINE_SPIRV_SOURCES ${source})
 endforeach()
 
+# The bundled walk (data/, CMU; see data/SOURCES.md) is compiled into the library, so the main job finds it
+# wherever the binary runs.
+set(BUNDLED_WALK ${CMAKE_SOURCE_DIR}/data/cmu_07_01_walk.bvh)
+set(BUNDLED_WALK_SOURCE ${CMAKE_BINARY_DIR}/bundled_walk.cpp)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${BUNDLED_WALK})
+file(READ ${BUNDLED_WALK} walk_hex HEX)
+string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," walk_bytes "${walk_hex}")
+file(WRITE ${BUNDLED_WALK_SOURCE}.in
+  "#include <string_view>\nnamespace pe::motion {\nnamespace {\nconst unsigned char kWalk[] = {${walk_bytes}};\n}\n"
+  "std::string_view bundled_walk_bvh() { return {reinterpret_cast<const char*>(kWalk), sizeof(kWalk)}; }\n}\n")
+configure_file(${BUNDLED_WALK_SOURCE}.in ${BUNDLED_WALK_SOURCE} COPYONLY)
+
 file(GLOB POPENGINE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/.*")
-add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES})
+add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES} ${BUNDLED_WALK_SOURCE})
 set_target_properties(popengine_lib PROPERTIES OUTPUT_NAME popengine)
 target_include_directories(popengine_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${SPIRV_DIR})
 target_compile_definitions(popengine_lib PUBLIC VK_NO_PROTOTYPES GLM_FORCE_XYZW_ONLY)
@@ -77,4 +89,9 @@ if(POPENGINE_BUILD_TESTS)
 endif()
 if(POPENGINE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+option(POPENGINE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+if(POPENGINE_FUZZ)
+  add_subdirectory(fuzz)
 endif()

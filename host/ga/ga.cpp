@@ -115,6 +115,30 @@ Targets targets_for(const motion::Reference& reference, Layout layout, CostKind 
     return targets;
 }
 
+std::vector<SettingSummary> summarize(const Result& result, const Config& config) {
+    std::vector<SettingSummary> summaries;
+    for (std::size_t s = 0; s < config.settings.size(); ++s) {
+        SettingSummary summary;
+        summary.setting = config.settings[s];
+        std::size_t curve_length = 0;
+        for (std::uint32_t t = 0; t < config.trials; ++t) {
+            curve_length = std::max(curve_length, result.trials[s * config.trials + t].cost_curve.size());
+        }
+        summary.cost_curve.assign(curve_length, 0.0);
+        for (std::uint32_t t = 0; t < config.trials; ++t) {
+            const TrialResult& trial = result.trials[s * config.trials + t];
+            summary.steps += double(trial.steps) / config.trials;
+            summary.cost += double(trial.cost) / config.trials;
+            summary.motion_error += double(trial.motion_error) / config.trials;
+            for (std::size_t g = 0; g < curve_length; ++g) {
+                summary.cost_curve[g] += trial.cost_curve[std::min(g, trial.cost_curve.size() - 1)] / config.trials;
+            }
+        }
+        summaries.push_back(std::move(summary));
+    }
+    return summaries;
+}
+
 Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress) {
     const auto started = std::chrono::steady_clock::now();
     config.validate();

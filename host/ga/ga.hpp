@@ -77,6 +77,16 @@ struct Result {
     std::string backend;
 };
 
+// A setting's trials averaged: the numbers of the paper's Tables 2 and 3.
+struct SettingSummary {
+    Setting setting;
+    double steps = 0;
+    double cost = 0;
+    double motion_error = 0;
+    std::vector<double> cost_curve;   // the trials' cost curves averaged (a finished trial holds its last value)
+};
+std::vector<SettingSummary> summarize(const Result& result, const Config& config);
+
 // Called after the initial population and after each generation: (generation, populations still running).
 using Progress = std::function<void(std::uint32_t, std::uint32_t)>;
 

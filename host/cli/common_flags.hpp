@@ -1,0 +1,37 @@
+// Flags several commands share: where the reference motion comes from, and which backend runs the work.
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "backend.hpp"
+#include "cli/flags.hpp"
+#include "motion/bvh.hpp"
+#include "motion/reference.hpp"
+
+namespace pe::cli {
+
+std::vector<Flag> reference_flags();
+std::vector<Flag> backend_flags();
+
+// The reference's source clip (--bvh, else the bundled walk) and the spec cut from it.
+struct LoadedReference {
+    motion::Clip clip;
+    motion::ReferenceSpec spec;
+    motion::Reference reference;
+    std::string source;   // the file name, for the summary
+};
+LoadedReference load_reference(const Flags& flags);
+
+std::unique_ptr<Backend> backend_from(const Flags& flags);
+
+// Splits "a,b,c" on commas.
+std::vector<std::string> split_list(const std::string& text);
+
+template <typename... Tables>
+std::vector<Flag> join_flags(Tables... tables) {
+    std::vector<Flag> all;
+    (all.insert(all.end(), tables.begin(), tables.end()), ...);
+    return all;
+}
+
+}  // namespace pe::cli

@@ -1,0 +1,19 @@
+// How GA results are shown and stored: the paper's table layout on a terminal, everything in JSON.
+#pragma once
+#include <ostream>
+#include <string>
+
+#include "cli/flags.hpp"
+#include "ga/ga.hpp"
+
+namespace pe::cli {
+
+// The ga command's flags, also used by the main job; the config they describe (validated).
+std::vector<Flag> ga_config_flags();
+ga::Config ga_config_from(const Flags& flags);
+
+void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device);
+void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
+                   const std::string& reference_source, const std::string& device);
+
+}  // namespace pe::cli
