@@ -5,6 +5,7 @@ namespace pe::cli {
 // Each returns the process exit code; bad flags throw InputError (exit 2).
 int run_devices(int argc, char** argv);
 int run_demo(int argc, char** argv);
+int run_ql(int argc, char** argv);
 int run_ga(int argc, char** argv);
 
 }  // namespace pe::cli

@@ -167,7 +167,7 @@ Learned learn_on_vulkan(vk::Context& context, const Problem& problem, const Conf
     const std::uint64_t learners = std::uint64_t(config.characters) * transforms;
     learned.learner_errors.resize(std::size_t(config.iterations) * learners);
     learned.policies.resize(learners * frames);
-    if (config.keep_q_tables) learned.q_tables.resize(learners * frames * problem.max_actions);
+    if (config.keep_q_tables) learned.q_tables.assign(learners * frames * problem.max_actions, 0.0f);
     std::vector<float> staging;
     for (const Chunk& chunk : chunks) {
         staging.resize(chunk.errors.size() / 4);
@@ -187,8 +187,12 @@ Learned learn_on_vulkan(vk::Context& context, const Problem& problem, const Conf
                 const std::uint64_t group = t * blocks + c / lanes;
                 float* table = learned.q_tables.data() + ((first_learner + std::uint64_t(c) * transforms + t) * frames) *
                                                              problem.max_actions;
-                for (std::uint64_t slot = 0; slot < std::uint64_t(frames) * problem.max_actions; ++slot) {
-                    table[slot] = staging[(group * frames * problem.max_actions + slot) * lanes + c % lanes];
+                // Slots past this transformation's actions were never written: they stay the zero padding.
+                for (std::uint64_t s = 0; s < frames; ++s) {
+                    for (std::uint64_t a = 0; a < problem.action_counts[t]; ++a) {
+                        const std::uint64_t slot = s * problem.max_actions + a;
+                        table[slot] = staging[(group * frames * problem.max_actions + slot) * lanes + c % lanes];
+                    }
                 }
             }
         }

@@ -1,0 +1,131 @@
+// `popengine ql`: the paper's Q-learning controller for B characters on a reference motion; writes the
+// per-iteration error curves and the best character's greedy motion as CSV.
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+#include "backend.hpp"
+#include "cli/commands.hpp"
+#include "cli/flags.hpp"
+#include "errors.hpp"
+#include "motion/bvh.hpp"
+#include "motion/reference.hpp"
+#include "ql/ql.hpp"
+
+namespace pe::cli {
+namespace {
+
+motion::Reference reference_from(const Flags& flags, std::string& source) {
+    if (flags.given("reference") && flags.given("bvh")) throw InputError("popengine ql: give --reference or --bvh, not both");
+    if (flags.given("reference")) {
+        source = flags.text("reference");
+        return motion::read_reference_csv_file(source);
+    }
+    if (flags.given("bvh")) {
+        source = flags.text("bvh") + " (the default gait cycle and channels)";
+        return motion::extract_reference(motion::read_bvh_file(flags.text("bvh")));
+    }
+    source = "a synthetic 25-frame walk";
+    return ql::synthetic_walk(25);
+}
+
+void write_error_curves(const std::string& path, const ql::Result& result) {
+    motion::write_file_atomically(path, [&](std::ostream& out) {
+        out << "iteration,mean,min,max\n" << std::setprecision(9);
+        for (std::uint32_t i = 0; i < result.iterations; ++i) {
+            out << i + 1 << "," << result.error_mean[i] << "," << result.error_min[i] << "," << result.error_max[i] << "\n";
+        }
+    });
+}
+
+void write_q_tables(const std::string& path, const ql::Result& result) {
+    motion::write_file_atomically(path, [&](std::ostream& out) {
+        out << "character,transform,frame,action,action_value,q\n" << std::setprecision(9);
+        for (std::uint32_t c = 0; c < result.characters; ++c)
+            for (std::uint32_t t = 0; t < result.transforms; ++t)
+                for (std::uint32_t f = 0; f < result.frames; ++f)
+                    for (std::uint32_t a = 0; a < result.action_values[t].size(); ++a) {
+                        const std::size_t slot = ((std::size_t(c) * result.transforms + t) * result.frames + f) * result.max_actions + a;
+                        out << c << "," << t << "," << f << "," << a << "," << result.action_values[t][a] << ","
+                            << result.q_tables[slot] << "\n";
+                    }
+    });
+}
+
+}  // namespace
+
+int run_ql(int argc, char** argv) {
+    using Kind = Flag::Kind;
+    const ql::Config defaults;
+    Flags flags("ql", "The paper's Q-learning controller: B characters, one Watkins Q(lambda) learner per transformation.",
+                {
+                    {"characters", Kind::integer, "1", "B: characters learning at once", 1, 4e9},
+                    {"iterations", Kind::integer, "20", "iterations; the greedy error is recorded after each", 1, 1e6},
+                    {"steps", Kind::integer, "40", "steps (episodes through every frame) per iteration", 1, 1e6},
+                    {"alpha", Kind::real, "0.1", "learning rate, (0, 1]", 0, 1},
+                    {"gamma", Kind::real, "0.9", "discount, [0, 1)", 0, 1},
+                    {"lambda", Kind::real, "0.9", "eligibility trace decay, [0, 1]", 0, 1},
+                    {"epsilon-first", Kind::real, "0.1", "exploration rate of the first iteration", 0, 1},
+                    {"epsilon-last", Kind::real, "0", "exploration rate of the last iteration (linear between)", 0, 1},
+                    {"translation-actions", Kind::integer, "11", "actions of channels ending in 'position'", 2, 1e6},
+                    {"rotation-actions", Kind::integer, "40", "actions of every other channel", 2, 1e6},
+                    {"seed", Kind::integer, "1", "seed of the exploration's random numbers", 0, 9.2e18},
+                    {"backend", Kind::choice, "auto", "where the learners run (auto: Vulkan if a device exists)", 0, 0,
+                     {"cpu", "vulkan", "auto"}},
+                    {"reference", Kind::text, "", "reference motion as CSV (channel names, start row, frame rows)"},
+                    {"bvh", Kind::text, "", "reference motion as BVH: its walk cycle's six learnable channels"},
+                    {"out", Kind::text, "", "folder for errors.csv and greedy_motion.csv (and q_tables.csv)"},
+                    {"q-tables", Kind::toggle, "", "also write every learner's final Q table to q_tables.csv"},
+                });
+    flags.parse(argc, argv, 2);
+    if (flags.help_requested()) {
+        std::cout << flags.help();
+        return 0;
+    }
+    ql::Config config;
+    config.characters = std::uint32_t(flags.integer("characters"));
+    config.iterations = std::uint32_t(flags.integer("iterations"));
+    config.steps = std::uint32_t(flags.integer("steps"));
+    config.alpha = float(flags.real("alpha"));
+    config.gamma = float(flags.real("gamma"));
+    config.lambda = float(flags.real("lambda"));
+    config.epsilon_first = float(flags.real("epsilon-first"));
+    config.epsilon_last = float(flags.real("epsilon-last"));
+    config.translation_actions = std::uint32_t(flags.integer("translation-actions"));
+    config.rotation_actions = std::uint32_t(flags.integer("rotation-actions"));
+    config.seed = std::uint64_t(flags.integer("seed"));
+    config.keep_q_tables = flags.toggle("q-tables");
+    config.validate();   // before the reference is read and a device is opened
+
+    std::string source;
+    const motion::Reference reference = reference_from(flags, source);
+    std::unique_ptr<Backend> backend = make_backend({parse_backend_choice(flags.text("backend")), std::nullopt, 0}, std::cerr);
+    const ql::Result result = ql::run(*backend, reference, config);
+
+    std::cout << "reference " << source << ": " << reference.frames << " frames x " << reference.transforms()
+              << " transformations\n"
+              << backend->name() << " " << backend->device_description() << "\n"
+              << std::fixed << std::setprecision(3) << config.characters << " characters x " << config.iterations
+              << " iterations x " << config.steps << " steps: " << result.learn_seconds * 1e3 << " ms, "
+              << result.learn_seconds * 1e3 / config.characters << " ms per character, " << std::setprecision(1)
+              << double(result.q_updates) / result.learn_seconds / 1e6 << " M Q-updates/s\n"
+              << std::setprecision(3) << "error (mean |learned - original|): iteration 1 " << result.error_mean.front()
+              << ", iteration " << config.iterations << " mean " << result.error_mean.back() << " min "
+              << result.error_min.back() << " max " << result.error_max.back() << "; best character "
+              << result.best_character << "\n";
+
+    if (flags.given("out")) {
+        const std::filesystem::path out = flags.text("out");
+        std::error_code error;
+        std::filesystem::create_directories(out, error);
+        if (error) throw InputError("popengine ql: --out " + out.string() + ": " + error.message());
+        write_error_curves((out / "errors.csv").string(), result);
+        motion::write_reference_csv_file((out / "greedy_motion.csv").string(), result.motion(reference, result.best_character));
+        if (config.keep_q_tables) write_q_tables((out / "q_tables.csv").string(), result);
+        std::cout << "wrote " << (out / "errors.csv").string() << ", " << (out / "greedy_motion.csv").string()
+                  << (config.keep_q_tables ? ", " + (out / "q_tables.csv").string() : "") << "\n";
+    }
+    return 0;
+}
+
+}  // namespace pe::cli

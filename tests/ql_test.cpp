@@ -1,0 +1,261 @@
+// Q-learning: a hand-computed Watkins Q(lambda) toy on both backends, trace cutting against a full-table
+// reference implementation, CPU == Vulkan, convergence, determinism and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "backend.hpp"
+#include "errors.hpp"
+#include "kernel_math.hpp"
+#include "ql/ql.hpp"
+#include "vulkan/context.hpp"
+
+namespace {
+
+using pe::ql::Config;
+using pe::ql::Result;
+
+std::vector<std::unique_ptr<pe::Backend>> both_backends() {
+    std::vector<std::unique_ptr<pe::Backend>> backends;
+    backends.push_back(pe::make_cpu_backend(0));
+    backends.push_back(pe::make_vulkan_backend(std::nullopt));
+    return backends;
+}
+
+// Two frames of one transformation, both originals 1, starting at 0; actions add 0 or 1.
+pe::motion::Reference two_state_toy() {
+    return {{"Toy.Xrotation"}, {0.0f}, 2, {1.0f, 1.0f}};
+}
+
+Config toy_config() {
+    Config config;
+    config.iterations = 1;
+    config.steps = 3;
+    config.alpha = 0.5f;
+    config.gamma = 0.5f;
+    config.lambda = 0.5f;   // gamma * lambda = 0.25: every number below is exact in binary
+    config.epsilon_first = 0.0f;
+    config.epsilon_last = 0.0f;
+    config.action_values = {{0.0f, 1.0f}};
+    config.keep_q_tables = true;
+    return config;
+}
+
+// Greedy throughout (epsilon 0), ties to action 0. Q(s, a) starts 0; Q += alpha * delta * E, E = (gamma*lambda)^age.
+// Episode 1: s0 takes a0 (tie): learned 0, r = -1; s1's greedy a0, max 0: delta = -1 + 0.5*0 - 0 = -1,
+//            Q(0,0) = -0.5. s1 takes a0: learned 0, r = -1, terminal: delta = -1 - 0 = -1, step -0.5:
+//            Q(1,0) = -0.5, Q(0,0) = -0.5 + -0.5 * 0.25 = -0.625.
+// Episode 2: s0: Q = (-0.625, 0), takes a1: learned 1, r = 0; s1 = (-0.5, 0), greedy a1, max 0: delta = 0.
+//            s1 takes a1: learned 2, r = -1, terminal: delta = -1, step -0.5: Q(1,1) = -0.5,
+//            Q(0,1) = 0 + -0.5 * 0.25 = -0.125.
+// Episode 3: s0: (-0.625, -0.125), takes a1: learned 1, r = 0; s1 = (-0.5, -0.5), tie: greedy a0, max -0.5:
+//            delta = 0 + 0.5 * -0.5 - (-0.125) = -0.125, step -0.0625: Q(0,1) = -0.1875.
+//            s1 takes a0: learned 1, r = 0, terminal: delta = 0 - (-0.5) = 0.5, step 0.25: Q(1,0) = -0.25,
+//            Q(0,1) = -0.1875 + 0.25 * 0.25 = -0.125.
+// Final: Q = [[-0.625, -0.125], [-0.25, -0.5]]; greedy (a1, a0) reaches 1, 1: error 0.
+TEST(Ql, HandComputedTwoStateToy) {
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const Result result = pe::ql::run(*backend, two_state_toy(), toy_config());
+        ASSERT_EQ(result.max_actions, 2u);
+        EXPECT_EQ(result.q_tables, (std::vector<float>{-0.625f, -0.125f, -0.25f, -0.5f}));
+        EXPECT_EQ(result.greedy_actions, (std::vector<std::uint32_t>{1, 0}));
+        EXPECT_EQ(result.final_error(0), 0.0f);
+        EXPECT_EQ(result.q_updates, 6u);
+    }
+}
+
+// Watkins Q(lambda) with a full eligibility table, written as the textbook states it (Sutton & Barto, Fig. 7.14),
+// drawing the same random decisions as the kernel: E(s,a) += 1; Q += alpha*delta*E for every pair; then
+// E *= gamma*lambda if the next action is greedy, else E = 0. `cut_traces` false gives naive Q(lambda).
+std::vector<float> full_table_watkins(const pe::motion::Reference& reference, const Config& config,
+                                      std::uint32_t transform, bool cut_traces) {
+    const std::vector<float> values = pe::ql::action_values_for(reference, config)[transform];
+    const std::uint32_t frames = reference.frames, actions = std::uint32_t(values.size());
+    std::vector<float> q(frames * actions, 0.0f), e(frames * actions);
+    const auto greedy = [&](std::uint32_t s) {
+        std::uint32_t best = 0;
+        for (std::uint32_t a = 1; a < actions; ++a) best = q[s * actions + a] > q[s * actions + best] ? a : best;
+        return best;
+    };
+    const glm::uvec2 key(std::uint32_t(config.seed), std::uint32_t(config.seed >> 32));
+    const auto choose = [&](std::uint32_t episode, std::uint32_t frame, float epsilon) {
+        const glm::uvec4 block = pe::kernel::ql_random_block(key, episode, frame, 0, transform, frames);
+        return pe::kernel::ql_epsilon_greedy(greedy(frame), pe::kernel::ql_decision_words(block, frame), epsilon, actions);
+    };
+    for (std::uint32_t i = 0; i < config.iterations; ++i) {
+        const float epsilon = pe::kernel::ql_epsilon(i, config.iterations, config.epsilon_first, config.epsilon_last);
+        for (std::uint32_t step = 0; step < config.steps; ++step) {
+            const std::uint32_t episode = i * config.steps + step;
+            std::fill(e.begin(), e.end(), 0.0f);
+            float learned = reference.start[transform];
+            std::uint32_t a = choose(episode, 0, epsilon);
+            for (std::uint32_t s = 0; s < frames; ++s) {
+                learned += values[a];
+                float target = -std::abs(learned - reference.value(s, transform));
+                std::uint32_t next_a = 0;
+                bool greedy_next = true;
+                if (s + 1 < frames) {
+                    const std::uint32_t best = greedy(s + 1);
+                    next_a = choose(episode, s + 1, epsilon);
+                    greedy_next = q[(s + 1) * actions + next_a] == q[(s + 1) * actions + best];
+                    target += config.gamma * q[(s + 1) * actions + best];
+                }
+                const float step_size = config.alpha * (target - q[s * actions + a]);
+                e[s * actions + a] += 1.0f;
+                for (std::size_t k = 0; k < q.size(); ++k) {
+                    q[k] += step_size * e[k];
+                    e[k] = greedy_next || !cut_traces ? e[k] * (config.gamma * config.lambda) : 0.0f;
+                }
+                a = next_a;
+            }
+        }
+    }
+    return q;
+}
+
+std::vector<float> kernel_table(const Result& result, std::uint32_t character, std::uint32_t transform) {
+    std::vector<float> table;
+    const std::size_t first = (std::size_t(character) * result.transforms + transform) * result.frames * result.max_actions;
+    const std::size_t actions = result.action_values[transform].size();
+    for (std::uint32_t s = 0; s < result.frames; ++s) {
+        const auto row = result.q_tables.begin() + first + std::size_t(s) * result.max_actions;
+        table.insert(table.end(), row, row + actions);
+    }
+    return table;
+}
+
+// Exploration at 0.5 makes many non-greedy actions; the kernel's trace list (cut back to the exploratory frame)
+// must equal the full table exactly, and differ from never cutting.
+TEST(Ql, TracesAreCutAfterExploratoryActions) {
+    const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
+    Config config;
+    config.iterations = 2;
+    config.steps = 5;
+    config.epsilon_first = 0.5f;
+    config.epsilon_last = 0.5f;
+    config.keep_q_tables = true;
+    auto cpu = pe::make_cpu_backend(0);
+    const Result result = pe::ql::run(*cpu, walk, config);
+    for (std::uint32_t t : {0u, 2u}) {
+        SCOPED_TRACE(t);
+        EXPECT_EQ(kernel_table(result, 0, t), full_table_watkins(walk, config, t, true));
+        EXPECT_NE(kernel_table(result, 0, t), full_table_watkins(walk, config, t, false));
+    }
+}
+
+// Bound: 0. lavapipe never fuses multiply-add, the C++ is built with -ffp-contract=off and both run the same
+// float operations in the same order, so Q tables, policies and errors agree bit for bit (a GPU that fuses
+// would need a tolerance). B = 21 leaves a partial workgroup; 50 steps split an iteration into two dispatches.
+TEST(Ql, CpuEqualsVulkan) {
+    const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
+    for (std::uint32_t steps : {20u, 50u}) {
+        SCOPED_TRACE(steps);
+        Config config;
+        config.characters = 21;
+        config.iterations = 3;
+        config.steps = steps;
+        config.epsilon_first = 0.3f;
+        config.epsilon_last = 0.05f;
+        config.seed = 0x123456789abcull;
+        config.keep_q_tables = true;
+        std::vector<Result> results;
+        for (auto& backend : both_backends()) results.push_back(pe::ql::run(*backend, walk, config));
+        EXPECT_EQ(results[0].q_tables, results[1].q_tables);
+        EXPECT_EQ(results[0].greedy_actions, results[1].greedy_actions);
+        EXPECT_EQ(results[0].character_errors, results[1].character_errors);
+        EXPECT_EQ(results[0].best_character, results[1].best_character);
+    }
+}
+
+TEST(Ql, ErrorFallsOverTwentyIterations) {
+    Config config;
+    config.characters = 8;
+    auto cpu = pe::make_cpu_backend(0);
+    const Result result = pe::ql::run(*cpu, pe::ql::synthetic_walk(25), config);
+    ASSERT_EQ(result.error_mean.size(), 20u);
+    EXPECT_LT(result.error_mean[19], result.error_mean[0]);
+    EXPECT_LT(result.error_mean[19], 0.5 * result.error_mean[0]);
+    EXPECT_LE(result.error_min[19], result.error_mean[19]);
+    EXPECT_GE(result.error_max[19], result.error_mean[19]);
+    // The greedy motion is the running sum of the chosen increments from the start pose.
+    const pe::motion::Reference motion = result.motion(pe::ql::synthetic_walk(25), result.best_character);
+    double error = 0;
+    for (std::size_t k = 0; k < motion.values.size(); ++k) {
+        error += std::abs(motion.values[k] - pe::ql::synthetic_walk(25).values[k]);
+    }
+    EXPECT_NEAR(error / motion.values.size(), result.final_error(result.best_character), 1e-4);
+}
+
+TEST(Ql, SameSeedSameResultOtherSeedOtherPolicies) {
+    Config config;
+    config.characters = 3;
+    config.iterations = 2;
+    config.steps = 10;
+    config.epsilon_first = 0.5f;
+    auto cpu = pe::make_cpu_backend(0);
+    const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
+    const Result first = pe::ql::run(*cpu, walk, config);
+    EXPECT_EQ(first.greedy_actions, pe::ql::run(*cpu, walk, config).greedy_actions);
+    config.seed = 2;
+    EXPECT_NE(first.greedy_actions, pe::ql::run(*cpu, walk, config).greedy_actions);
+}
+
+TEST(Ql, DefaultActionsSpanTheIncrementsAndIncludeZero) {
+    const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
+    const auto values = pe::ql::action_values_for(walk, Config{});
+    ASSERT_EQ(values.size(), 6u);
+    for (std::uint32_t t = 0; t < 6; ++t) {
+        SCOPED_TRACE(t);
+        float largest = 0;
+        for (std::uint32_t f = 0; f < walk.frames; ++f) largest = std::max(largest, std::abs(walk.increment(f, t)));
+        ASSERT_EQ(values[t].size(), t < 2 ? 11u : 40u);
+        EXPECT_EQ(values[t][values[t].size() / 2], 0.0f);
+        EXPECT_FLOAT_EQ(values[t].front(), t < 2 ? -largest : -largest * 20.0f / 19.0f);
+        EXPECT_FLOAT_EQ(values[t].back(), largest);
+    }
+}
+
+TEST(Ql, BadInputIsRefusedBeforeAnyWork) {
+    const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
+    const auto refused = [&](auto change) {
+        Config config;
+        change(config);
+        return config;
+    };
+    const std::vector<Config> bad = {
+        refused([](Config& c) { c.translation_actions = 1; }),
+        refused([](Config& c) { c.rotation_actions = 0; }),
+        refused([](Config& c) { c.action_values = {{0.0f}, {0.0f, 1.0f}, {0.0f, 1.0f}, {0.0f, 1.0f}, {0.0f, 1.0f}, {0.0f, 1.0f}}; }),
+        refused([](Config& c) { c.action_values = {{0.0f, 1.0f}}; }),   // one set for six channels
+        refused([](Config& c) { c.alpha = 0.0f; }),
+        refused([](Config& c) { c.alpha = 1.5f; }),
+        refused([](Config& c) { c.gamma = 1.0f; }),
+        refused([](Config& c) { c.gamma = -0.1f; }),
+        refused([](Config& c) { c.lambda = 1.01f; }),
+        refused([](Config& c) { c.lambda = std::nanf(""); }),
+        refused([](Config& c) { c.epsilon_first = 2.0f; }),
+        refused([](Config& c) { c.characters = 0; }),
+        refused([](Config& c) { c.iterations = 0; }),
+        refused([](Config& c) { c.steps = 0; }),
+    };
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        for (const Config& config : bad) EXPECT_THROW(pe::ql::run(*backend, walk, config), pe::InputError);
+        pe::motion::Reference broken = walk;
+        broken.start.pop_back();
+        EXPECT_THROW(pe::ql::run(*backend, broken, Config{}), pe::InputError);
+        Config too_many;
+        too_many.characters = 4'000'000'000u;   // the results alone exceed host memory
+        EXPECT_THROW(pe::ql::run(*backend, walk, too_many), pe::ResourceError);
+    }
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    Config over_device;   // 24 KB of Q tables per character
+    over_device.characters = std::uint32_t(vulkan->vulkan_context()->device_info().device_local_bytes / 24000 + 1);
+    EXPECT_THROW(pe::ql::run(*vulkan, walk, over_device), pe::ResourceError);
+    Config long_episode;
+    long_episode.rotation_actions = 5000;   // one episode outgrows a dispatch's loop budget
+    EXPECT_THROW(pe::ql::run(*vulkan, walk, long_episode), pe::ResourceError);
+}
+
+}  // namespace
