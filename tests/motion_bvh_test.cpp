@@ -221,6 +221,21 @@ TEST(MotionBvh, BadChannelsAndFrameTime) {
     expect_rejected(tiny_with_line(12, "OFFSET 0 0 0 CHANNELS 3"), "line 12: expected '}' closing the End Site of Thigh");
 }
 
+TEST(MotionBvh, JointCountIsBoundedAndDeepNestingNeedsNoRecursion) {
+    const auto nested = [](std::size_t joints) {
+        std::string text = "HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n";
+        for (std::size_t j = 1; j < joints; ++j)
+            text += "JOINT J" + std::to_string(j) + "\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n";
+        for (std::size_t j = 0; j < joints; ++j) text += "}\n";
+        text += "MOTION\nFrames: 1\nFrame Time: 1\n";
+        for (std::size_t j = 0; j < joints; ++j) text += "1 ";
+        return text + "\n";
+    };
+    EXPECT_EQ(parse(nested(pe::motion::kMaxBvhJoints)).joints.size(), pe::motion::kMaxBvhJoints);
+    // Joint 4096 (0-based) starts on line 2 + 4096 * 4.
+    expect_rejected(nested(pe::motion::kMaxBvhJoints + 1), "line 16386: more than 4096 joints");
+}
+
 TEST(MotionBvh, UnreadableFileNamesThePath) {
     const std::string missing = std::string(POPENGINE_TEST_DATA_DIR) + "/no_such_file.bvh";
     try {

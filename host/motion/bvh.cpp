@@ -80,19 +80,19 @@ public:
         return true;
     }
     const std::string& text() const { return line_; }
-    // The line being read, or at the end of input the line after the last one.
-    int number() const { return number_; }
-    int end_number() const { return number_ + 1; }
+    std::uint64_t number() const { return number_; }
+    // Where an error at the end of input points: the line after the last one.
+    std::uint64_t end_number() const { return number_ + 1; }
 
 private:
     std::istream& in_;
     std::string line_;
-    int number_ = 0;
+    std::uint64_t number_ = 0;
 };
 
 struct Word {
     std::string text;
-    int line = 0;
+    std::uint64_t line = 0;
     bool end_of_input = false;
 };
 
@@ -131,7 +131,7 @@ public:
     }
 
 private:
-    [[noreturn]] static void fail(int line, const std::string& what) {
+    [[noreturn]] static void fail(std::uint64_t line, const std::string& what) {
         throw InputError("line " + std::to_string(line) + ": " + what);
     }
     [[noreturn]] static void fail_expected(const Word& got, const std::string& expected) {
@@ -173,7 +173,7 @@ private:
         }
     }
 
-    int add_joint(Joint joint, int line) {
+    int add_joint(Joint joint, std::uint64_t line) {
         if (clip_.joints.size() >= kMaxBvhJoints)
             fail(line, "more than " + std::to_string(kMaxBvhJoints) + " joints and End Sites");
         clip_.joints.push_back(std::move(joint));
@@ -216,7 +216,7 @@ private:
     void read_end_site(int parent) {
         const std::string where = "the End Site of " + describe(parent);
         expect("Site", "after End in " + describe(parent));
-        const int line = lines_.number();
+        const std::uint64_t line = lines_.number();
         Joint site;
         site.parent = parent;
         site.end_site = true;

@@ -172,7 +172,7 @@ Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Refere
 Reference read_reference_csv(std::istream& in) {
     Reference reference;
     std::string line;
-    int line_number = 0;
+    std::uint64_t line_number = 0;
     while (std::getline(in, line)) {
         ++line_number;
         if (!line.empty() && line.back() == '\r') line.pop_back();
