@@ -5,11 +5,7 @@
 
 #include <glm/glm.hpp>
 
-// GLSL has no `inline`: internal linkage keeps each translation unit's copy of the kernel functions private.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-function"
 namespace pe::kernel {
-namespace {
 using namespace glm;
 #include "../kernels/common.h"
 #include "../kernels/philox.h"
@@ -17,6 +13,4 @@ using namespace glm;
 #include "../kernels/layout.h"
 #include "../kernels/ql.h"
 #include "../kernels/ga.h"
-}  // namespace
 }  // namespace pe::kernel
-#pragma GCC diagnostic pop

@@ -4,11 +4,19 @@
 #ifndef POPENGINE_KERNELS_COMMON_H
 #define POPENGINE_KERNELS_COMMON_H
 
+// Every kernel function is declared KERNEL_FN: `inline` in C++, where headers are included by many translation
+// units; nothing in GLSL, which has no `inline`.
+#ifdef __cplusplus
+#define KERNEL_FN inline
+#else
+#define KERNEL_FN
+#endif
+
 #ifdef __cplusplus
 using uint = std::uint32_t;
-uint mul_hi(uint a, uint b) { return uint((std::uint64_t(a) * std::uint64_t(b)) >> 32); }
+KERNEL_FN uint mul_hi(uint a, uint b) { return uint((std::uint64_t(a) * std::uint64_t(b)) >> 32); }
 #else
-uint mul_hi(uint a, uint b) {
+KERNEL_FN uint mul_hi(uint a, uint b) {
     uint hi;
     uint lo;
     umulExtended(a, b, hi, lo);

@@ -9,12 +9,12 @@
 const uint COST_MEAN_ABSOLUTE = 0u;
 const uint COST_ROOT_MEAN_SQUARE = 1u;
 
-float cost_term(uint kind, float learnt, float original) {
+KERNEL_FN float cost_term(uint kind, float learnt, float original) {
     float d = learnt - original;
     return kind == COST_ROOT_MEAN_SQUARE ? d * d : abs(d);
 }
 
-float cost_finish(uint kind, float term_sum, uint gene_count) {
+KERNEL_FN float cost_finish(uint kind, float term_sum, uint gene_count) {
     float mean = term_sum / float(gene_count);
     return kind == COST_ROOT_MEAN_SQUARE ? sqrt(mean) : mean;
 }

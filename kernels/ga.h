@@ -16,7 +16,7 @@ const uint MATING_TWO_POINT = 0u;
 const uint MATING_UNIFORM = 1u;
 const uint MATING_BLEND = 2u;
 
-uint stream_tag(uint generation, uint purpose) { return (generation << 2u) | purpose; }
+KERNEL_FN uint stream_tag(uint generation, uint purpose) { return (generation << 2u) | purpose; }
 
 // Consecutive words of one Philox counter sequence: block after block, four words each.
 struct Stream {
@@ -26,7 +26,7 @@ struct Stream {
     uint next;
 };
 
-Stream stream_begin(uvec2 key, uint index, uint population, uint tag) {
+KERNEL_FN Stream stream_begin(uvec2 key, uint index, uint population, uint tag) {
     Stream s;
     s.counter = uvec4(0u, index, population, tag);
     s.key = key;
@@ -35,9 +35,9 @@ Stream stream_begin(uvec2 key, uint index, uint population, uint tag) {
     return s;
 }
 
-uint stream_word(Stream s) { return s.words[s.next]; }
+KERNEL_FN uint stream_word(Stream s) { return s.words[s.next]; }
 
-Stream stream_advance(Stream s) {
+KERNEL_FN Stream stream_advance(Stream s) {
     s.next += 1u;
     if (s.next == 4u) {
         s.counter.x += 1u;
@@ -48,9 +48,9 @@ Stream stream_advance(Stream s) {
 }
 
 // Two-point crossover: the genes in [first, second) come from the other parent.
-bool crossover_takes_other(uint g, uint first_cut, uint second_cut) { return g >= first_cut && g < second_cut; }
+KERNEL_FN bool crossover_takes_other(uint g, uint first_cut, uint second_cut) { return g >= first_cut && g < second_cut; }
 
 // The paper's Eq. 3: child = b * father + (1 - b) * mother; the sibling takes the parents the other way round.
-float blend(float b, float father, float mother) { return b * father + (1.0f - b) * mother; }
+KERNEL_FN float blend(float b, float father, float mother) { return b * father + (1.0f - b) * mother; }
 
 #endif

@@ -8,17 +8,17 @@
 #include "common.h"
 
 // Index of gene g of the chromosome in lane `lane` of tile `tile`, relative to the first tile bound.
-uint gene_index(uint tile, uint lane, uint g, uint gene_count, uint tile_width) {
+KERNEL_FN uint gene_index(uint tile, uint lane, uint g, uint gene_count, uint tile_width) {
     return (tile * gene_count + g) * tile_width + lane;
 }
 
 // Index of a chromosome's cost (or any per-chromosome value) in the same tile order.
-uint chromosome_index(uint tile, uint lane, uint tile_width) {
+KERNEL_FN uint chromosome_index(uint tile, uint lane, uint tile_width) {
     return tile * tile_width + lane;
 }
 
 // Targets rows: a base pose of transform_count values, then the original values of the gene_count genes.
-uint target_row_stride(uint gene_count, uint transform_count) {
+KERNEL_FN uint target_row_stride(uint gene_count, uint transform_count) {
     return transform_count + gene_count;
 }
 

@@ -10,7 +10,7 @@ const uint PHILOX_M1 = 0xCD9E8D57u;
 const uint PHILOX_W0 = 0x9E3779B9u;
 const uint PHILOX_W1 = 0xBB67AE85u;
 
-uvec4 philox_round(uvec4 ctr, uvec2 key) {
+KERNEL_FN uvec4 philox_round(uvec4 ctr, uvec2 key) {
     uint lo0 = PHILOX_M0 * ctr.x;
     uint hi0 = mul_hi(PHILOX_M0, ctr.x);
     uint lo1 = PHILOX_M1 * ctr.z;
@@ -18,7 +18,7 @@ uvec4 philox_round(uvec4 ctr, uvec2 key) {
     return uvec4(hi1 ^ ctr.y ^ key.x, lo1, hi0 ^ ctr.w ^ key.y, lo0);
 }
 
-uvec4 philox4x32_10(uvec4 ctr, uvec2 key) {
+KERNEL_FN uvec4 philox4x32_10(uvec4 ctr, uvec2 key) {
     ctr = philox_round(ctr, key);
     for (int r = 1; r < 10; ++r) {
         key += uvec2(PHILOX_W0, PHILOX_W1);
@@ -28,12 +28,12 @@ uvec4 philox4x32_10(uvec4 ctr, uvec2 key) {
 }
 
 // The top 24 bits as a float in [0, 1): exactly representable, so both backends agree bit for bit.
-float philox_unit_float(uint word) {
+KERNEL_FN float philox_unit_float(uint word) {
     return float(word >> 8u) * (1.0f / 16777216.0f);
 }
 
 // A uniform float in [-m, m): the GA's initial and mutated genes.
-float philox_symmetric(uint word, float m) {
+KERNEL_FN float philox_symmetric(uint word, float m) {
     return (2.0f * philox_unit_float(word) - 1.0f) * m;
 }
 

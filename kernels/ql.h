@@ -52,33 +52,33 @@ const uint QL_RANDOM_STREAM = 0x514C0000u;
 
 // The four random words of frames 2j and 2j+1 of one episode of one learner: each decision spends two
 // (an exploration test and a uniform action), so one Philox block serves two frames.
-uvec4 ql_random_block(uvec2 key, uint episode, uint frame, uint character, uint transform, uint frames) {
+KERNEL_FN uvec4 ql_random_block(uvec2 key, uint episode, uint frame, uint character, uint transform, uint frames) {
     uint blocks_per_episode = (frames + 1u) / 2u;
     return philox4x32_10(uvec4(episode * blocks_per_episode + frame / 2u, character, transform, QL_RANDOM_STREAM), key);
 }
 
-uvec2 ql_decision_words(uvec4 block, uint frame) {
+KERNEL_FN uvec2 ql_decision_words(uvec4 block, uint frame) {
     return (frame & 1u) == 0u ? uvec2(block.x, block.y) : uvec2(block.z, block.w);
 }
 
 // The exploration rate of an iteration: linear from `first` (iteration 0) to `last` (the final iteration).
-float ql_epsilon(uint iteration, uint iterations, float first, float last) {
+KERNEL_FN float ql_epsilon(uint iteration, uint iterations, float first, float last) {
     if (iterations <= 1u) return first;
     return first + (last - first) * (float(iteration) / float(iterations - 1u));
 }
 
 // Epsilon-greedy: with probability epsilon a uniform action (which may be the greedy one), else the greedy one.
-uint ql_epsilon_greedy(uint greedy, uvec2 words, float epsilon, uint actions) {
+KERNEL_FN uint ql_epsilon_greedy(uint greedy, uvec2 words, float epsilon, uint actions) {
     return philox_unit_float(words.x) < epsilon ? mul_hi(words.y, actions) : greedy;
 }
 
-float ql_reward(float learned, float original) {
+KERNEL_FN float ql_reward(float learned, float original) {
     return -abs(learned - original);
 }
 
 // The first action of the largest Q value at `frame`: ties go to the lowest index on both backends. Selects
 // rather than a branch: a new maximum is unpredictable, and the lanes of a workgroup stay converged.
-uint ql_greedy_action(QL_LEARNER_PARAM uint frame) {
+KERNEL_FN uint ql_greedy_action(QL_LEARNER_PARAM uint frame) {
     uint best = 0u;
     float best_q = QL_Q(frame, 0u);
     for (uint a = 1u; a < QL_ACTIONS; ++a) {
@@ -94,7 +94,7 @@ uint ql_greedy_action(QL_LEARNER_PARAM uint frame) {
 // The next action is chosen before the update; it is exploratory when its Q value is below the maximum (a random
 // draw that ties the greedy value is greedy), and then the traces are cut: the update of this step still uses
 // the old traces, later updates reach back no further than the next frame.
-void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint transform, float epsilon, float alpha,
+KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint transform, float epsilon, float alpha,
                 float gamma, float lambda) {
     float decay = gamma * lambda;
     uvec4 block = ql_random_block(key, episode, 0u, character, transform, QL_FRAMES);
@@ -132,7 +132,7 @@ void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint t
 
 // Rolls out the greedy policy from `start`, leaves its actions in QL_PATH and returns the sum over frames of
 // |learned - original|: this learner's share of the paper's Figure 8 error.
-float ql_greedy_rollout(QL_LEARNER_ONLY) {
+KERNEL_FN float ql_greedy_rollout(QL_LEARNER_ONLY) {
     float learned = QL_START;
     float error_sum = 0.0f;
     for (uint f = 0u; f < QL_FRAMES; ++f) {

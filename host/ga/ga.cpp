@@ -43,6 +43,35 @@ void record_best(PopulationState& state, const Config& config) {
     if (best < config.acceptable_cost || state.result.generations >= config.max_generations) state.running = false;
 }
 
+// The learnt motion of every trial from its populations' best chromosomes, and its mean absolute error: the
+// increments summed from the start pose, cluster after cluster.
+void learnt_motions(Backend& backend, const Batch& batch, const std::vector<PopulationState>& states,
+                    const motion::Reference& reference, std::uint32_t clusters, std::vector<motion::Reference>& motions,
+                    std::vector<float>& errors) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
+    for (std::uint32_t p = 0; p < states.size(); ++p) best.push_back({p, states[p].order[0]});
+    const std::vector<float> genes = backend.read_chromosomes(batch, best);
+    const std::uint32_t t_count = reference.transforms();
+    const std::uint32_t g_count = batch.shape().genes;
+    const auto runs = std::uint32_t(states.size() / clusters);
+    motions.assign(runs, reference);
+    errors.assign(runs, 0.0f);
+    for (std::uint32_t run = 0; run < runs; ++run) {
+        std::vector<float> pose = reference.start;
+        for (std::uint32_t k = 0; k < clusters; ++k) {
+            const float* chromosome = genes.data() + std::size_t(run * clusters + k) * g_count;
+            for (std::uint32_t g = 0; g < g_count; ++g) {
+                const std::uint32_t t = g % t_count;
+                pose[t] += chromosome[g];
+                motions[run].values[std::size_t(k + g / t_count) * t_count + t] = pose[t];
+            }
+        }
+        double error = 0;
+        for (std::size_t i = 0; i < reference.values.size(); ++i) error += std::abs(motions[run].values[i] - reference.values[i]);
+        errors[run] = float(error / double(reference.values.size()));
+    }
+}
+
 }  // namespace
 
 Mating parse_mating(const std::string& name) {
@@ -195,6 +224,15 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     auto running_count = [&] {
         return std::uint32_t(std::count_if(states.begin(), states.end(), [](const auto& s) { return s.running; }));
     };
+    std::vector<motion::Reference> motions;
+    std::vector<float> motion_errors;
+    std::vector<std::vector<float>> motion_error_curves(runs);
+    auto follow_motion = [&] {
+        if (!config.follow_motion_error) return;
+        learnt_motions(backend, *batch, states, reference, clusters, motions, motion_errors);
+        for (std::uint32_t r = 0; r < runs; ++r) motion_error_curves[r].push_back(motion_errors[r]);
+    };
+    follow_motion();
     if (progress) progress(0, running_count());
 
     const std::uint32_t kept = config.kept();
@@ -242,20 +280,19 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
                 record_best(state, config);
             }
         });
+        follow_motion();
         if (progress) progress(generation, running_count());
     }
 
-    // The learnt motion of every trial, from its populations' best chromosomes: the one download of genes.
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
-    for (std::uint32_t p = 0; p < shape.populations; ++p) best.push_back({p, states[p].order[0]});
-    const std::vector<float> best_genes = backend.read_chromosomes(*batch, best);
-    const std::uint32_t t_count = reference.transforms();
+    // The learnt motions: without follow_motion_error, the run's one download of genes.
+    learnt_motions(backend, *batch, states, reference, clusters, motions, motion_errors);
     for (std::uint32_t run_index = 0; run_index < runs; ++run_index) {
         TrialResult trial;
         trial.setting = config.settings[run_index / config.trials];
         trial.trial = run_index % config.trials;
-        trial.learned = reference;
-        std::vector<float> pose = reference.start;
+        trial.learned = std::move(motions[run_index]);
+        trial.motion_error = motion_errors[run_index];
+        trial.motion_error_curve = std::move(motion_error_curves[run_index]);
         std::size_t curve_length = 0;
         for (std::uint32_t k = 0; k < clusters; ++k) {
             const PopulationResult& population = states[run_index * clusters + k].result;
@@ -271,17 +308,7 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
                 // A stopped population keeps its last best cost.
                 trial.cost_curve[g] += population.best_cost_curve[std::min(g, population.best_cost_curve.size() - 1)] / float(clusters);
             }
-            const float* genes = best_genes.data() + std::size_t(p) * shape.genes;
-            for (std::uint32_t g = 0; g < shape.genes; ++g) {
-                const std::uint32_t frame = k + g / t_count;
-                const std::uint32_t t = g % t_count;
-                pose[t] += genes[g];
-                trial.learned.values[std::size_t(frame) * t_count + t] = pose[t];
-            }
         }
-        double error = 0;
-        for (std::size_t i = 0; i < reference.values.size(); ++i) error += std::abs(trial.learned.values[i] - reference.values[i]);
-        trial.motion_error = float(error / double(reference.values.size()));
         result.trials.push_back(std::move(trial));
     }
     for (PopulationState& state : states) result.populations.push_back(std::move(state.result));

@@ -43,6 +43,9 @@ struct Config {
     Layout layout = Layout::clustered;
     CostKind cost = CostKind::mean_absolute;
     std::uint64_t seed = 1;
+    // After every generation, read each population's best chromosome back to follow the trials' motion error
+    // (the paper's Figure 8). Off for batched experiments: it costs a download of G floats per population.
+    bool follow_motion_error = false;
 
     std::uint32_t kept() const;             // Nk
     std::uint32_t children() const { return population - kept(); }
@@ -65,6 +68,7 @@ struct TrialResult {
     std::vector<float> cost_curve;          // the same, after the initial population and each generation
     motion::Reference learned;              // the best chromosomes' motion, increments summed from the start pose
     float motion_error = 0;                 // mean |learned - original| over every frame and transform
+    std::vector<float> motion_error_curve;  // Config::follow_motion_error: the same after initial + each generation
 };
 
 struct Result {

@@ -1,0 +1,15 @@
+// Forward kinematics of a BVH skeleton: where every joint (End Sites included) is in one frame.
+#pragma once
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "motion/bvh.hpp"
+
+namespace pe::motion {
+
+// World positions of clip.joints in frame `row`: each joint's local transform is its offset plus any position
+// channels, then its rotation channels applied in file order (the BVH convention, angles in degrees).
+std::vector<glm::vec3> joint_positions(const Clip& clip, std::uint32_t row);
+
+}  // namespace pe::motion

@@ -1,0 +1,141 @@
+#include "report/svg.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "motion/kinematics.hpp"
+
+namespace pe::report {
+namespace {
+
+std::string escape(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        if (c == '<') out += "&lt;";
+        else if (c == '>') out += "&gt;";
+        else if (c == '&') out += "&amp;";
+        else out += c;
+    }
+    return out;
+}
+
+// A round step for axis ticks: 1, 2 or 5 times a power of ten, about `count` of them over `span`.
+double tick_step(double span, int count) {
+    const double raw = span / count;
+    const double power = std::pow(10.0, std::floor(std::log10(raw)));
+    for (double m : {1.0, 2.0, 5.0}) {
+        if (m * power >= raw) return m * power;
+    }
+    return 10.0 * power;
+}
+
+}  // namespace
+
+std::string line_chart_svg(const std::string& title, const std::string& x_label, const std::string& y_label,
+                           const std::vector<Series>& series) {
+    const double width = 720, height = 440, left = 70, right = 170, top = 40, bottom = 55;
+    std::size_t points = 2;
+    double y_max = 0;
+    for (const Series& s : series) {
+        points = std::max(points, s.y.size());
+        for (double v : s.y) {
+            if (std::isfinite(v)) y_max = std::max(y_max, v);
+        }
+    }
+    if (!(y_max > 0)) y_max = 1;
+    const double y_step = tick_step(y_max, 5);
+    y_max = std::ceil(y_max / y_step) * y_step;
+    const double plot_w = width - left - right, plot_h = height - top - bottom;
+    auto px = [&](double i) { return left + plot_w * i / double(points - 1); };
+    auto py = [&](double v) { return top + plot_h * (1.0 - v / y_max); };
+
+    std::ostringstream svg;
+    svg << std::fixed << std::setprecision(2);
+    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+        << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+    svg << "<text x=\"" << width / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << escape(title) << "</text>\n";
+    for (double v = 0; v <= y_max + 1e-9; v += y_step) {
+        svg << "<line x1=\"" << left << "\" x2=\"" << left + plot_w << "\" y1=\"" << py(v) << "\" y2=\"" << py(v)
+            << "\" stroke=\"#ddd\"/><text x=\"" << left - 6 << "\" y=\"" << py(v) + 4 << "\" text-anchor=\"end\">"
+            << std::setprecision(v < 10 ? 2 : 0) << v << std::setprecision(2) << "</text>\n";
+    }
+    const double x_step = std::max(1.0, tick_step(double(points - 1), 10));
+    for (double i = 0; i <= double(points - 1) + 1e-9; i += x_step) {
+        svg << "<text x=\"" << px(i) << "\" y=\"" << top + plot_h + 18 << "\" text-anchor=\"middle\">" << std::setprecision(0)
+            << i << std::setprecision(2) << "</text>\n";
+    }
+    svg << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
+        << "\" fill=\"none\" stroke=\"black\"/>\n";
+    svg << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 12 << "\" text-anchor=\"middle\">" << escape(x_label)
+        << "</text>\n<text transform=\"translate(18," << top + plot_h / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
+        << escape(y_label) << "</text>\n";
+    for (std::size_t k = 0; k < series.size(); ++k) {
+        const Series& s = series[k];
+        svg << "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" << s.color << "\" points=\"";
+        for (std::size_t i = 0; i < s.y.size(); ++i) svg << px(double(i)) << "," << py(s.y[i]) << " ";
+        svg << "\"/>\n";
+        const double ly = top + 14 + 20.0 * double(k);
+        svg << "<line x1=\"" << left + plot_w + 12 << "\" x2=\"" << left + plot_w + 36 << "\" y1=\"" << ly << "\" y2=\"" << ly
+            << "\" stroke-width=\"2\" stroke=\"" << s.color << "\"/><text x=\"" << left + plot_w + 42 << "\" y=\"" << ly + 4
+            << "\">" << escape(s.name) << "</text>\n";
+    }
+    svg << "</svg>\n";
+    return svg.str();
+}
+
+std::string filmstrip_svg(const std::string& title, const std::vector<FilmstripRow>& rows,
+                          const std::vector<std::uint32_t>& frames) {
+    // Every pose relative to its hips; the scale fits the tallest reference pose into a cell.
+    std::vector<std::vector<std::vector<glm::vec3>>> poses(rows.size());
+    float low = std::numeric_limits<float>::max(), high = std::numeric_limits<float>::lowest(), reach = 0;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+        for (std::uint32_t frame : frames) {
+            std::vector<glm::vec3> joints = motion::joint_positions(*rows[r].clip, frame);
+            const glm::vec3 hips = joints[0];
+            for (glm::vec3& j : joints) {
+                j -= glm::vec3(hips.x, 0, hips.z);
+                low = std::min(low, j.y);
+                high = std::max(high, j.y);
+                reach = std::max(reach, std::abs(j.z));
+            }
+            poses[r].push_back(std::move(joints));
+        }
+    }
+    const double cell = 130, label = 110, top = 40;
+    const double scale = 0.85 * cell / std::max(double(high - low), 2.0 * reach);
+    const double width = label + cell * double(frames.size()), height = top + cell * double(rows.size()) + 20;
+
+    std::ostringstream svg;
+    svg << std::fixed << std::setprecision(2);
+    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+        << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+    svg << "<text x=\"" << width / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << escape(title) << "</text>\n";
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+        svg << "<text x=\"" << label + cell * (double(c) + 0.5) << "\" y=\"" << height - 6
+            << "\" text-anchor=\"middle\">frame " << frames[c] << "</text>\n";
+    }
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+        const double y0 = top + cell * double(r);
+        svg << "<text x=\"8\" y=\"" << y0 + cell / 2 << "\">" << escape(rows[r].label) << "</text>\n";
+        for (std::size_t c = 0; c < frames.size(); ++c) {
+            const double cx = label + cell * (double(c) + 0.5);
+            const double ground = y0 + cell - 8;
+            svg << "<g stroke=\"" << rows[r].color << "\" stroke-width=\"2\" stroke-linecap=\"round\">";
+            const auto& joints = poses[r][c];
+            for (std::size_t j = 1; j < joints.size(); ++j) {
+                const int parent = rows[r].clip->joints[j].parent;
+                const glm::vec3 a = joints[std::size_t(parent)], b = joints[j];
+                svg << "<line x1=\"" << cx + scale * a.z << "\" y1=\"" << ground - scale * (a.y - low) << "\" x2=\""
+                    << cx + scale * b.z << "\" y2=\"" << ground - scale * (b.y - low) << "\"/>";
+            }
+            svg << "</g>\n";
+        }
+    }
+    svg << "</svg>\n";
+    return svg.str();
+}
+
+}  // namespace pe::report
