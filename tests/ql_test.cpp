@@ -2,7 +2,13 @@
 // reference implementation, CPU == Vulkan, convergence, determinism and bad input.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "backend.hpp"
 #include "errors.hpp"
@@ -256,6 +262,33 @@ TEST(Ql, BadInputIsRefusedBeforeAnyWork) {
     Config long_episode;
     long_episode.rotation_actions = 5000;   // one episode outgrows a dispatch's loop budget
     EXPECT_THROW(pe::ql::run(*vulkan, walk, long_episode), pe::ResourceError);
+}
+
+}  // namespace
+
+namespace {
+
+int run_cli(const std::string& arguments) {
+    const int status = std::system((std::string(POPENGINE_CLI) + " ql " + arguments + " >/dev/null 2>&1").c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(QlCli, WritesErrorCurvesAndGreedyMotion) {
+    const std::filesystem::path out = std::filesystem::temp_directory_path() / ("popengine_ql_cli_" + std::to_string(getpid()));
+    ASSERT_EQ(run_cli("--backend cpu --characters 3 --iterations 4 --steps 5 --out " + out.string()), 0);
+    std::ifstream errors(out / "errors.csv");
+    std::string line;
+    std::vector<std::string> lines;
+    while (std::getline(errors, line)) lines.push_back(line);
+    ASSERT_EQ(lines.size(), 5u);
+    EXPECT_EQ(lines[0], "iteration,mean,min,max");
+    EXPECT_EQ(lines[4].rfind("4,", 0), 0u);
+    const pe::motion::Reference motion = pe::motion::read_reference_csv_file((out / "greedy_motion.csv").string());
+    EXPECT_EQ(motion.frames, 25u);
+    EXPECT_EQ(motion.transforms(), 6u);
+    std::filesystem::remove_all(out);
+    EXPECT_EQ(run_cli("--backend cpu --lambda 2"), 2);
+    EXPECT_EQ(run_cli("--backend cpu --steps 0"), 2);
 }
 
 }  // namespace

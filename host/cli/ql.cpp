@@ -6,27 +6,26 @@
 
 #include "backend.hpp"
 #include "cli/commands.hpp"
+#include "cli/common_flags.hpp"
 #include "cli/flags.hpp"
 #include "errors.hpp"
 #include "motion/bvh.hpp"
-#include "motion/reference.hpp"
 #include "ql/ql.hpp"
 
 namespace pe::cli {
 namespace {
 
 motion::Reference reference_from(const Flags& flags, std::string& source) {
-    if (flags.given("reference") && flags.given("bvh")) throw InputError("popengine ql: give --reference or --bvh, not both");
-    if (flags.given("reference")) {
-        source = flags.text("reference");
-        return motion::read_reference_csv_file(source);
+    if (!flags.toggle("synthetic")) {
+        LoadedReference loaded = load_reference(flags);
+        source = loaded.source;
+        return loaded.reference;
     }
-    if (flags.given("bvh")) {
-        source = flags.text("bvh") + " (the default gait cycle and channels)";
-        return motion::extract_reference(motion::read_bvh_file(flags.text("bvh")));
+    if (flags.given("bvh") || flags.given("reference-csv")) {
+        throw InputError("popengine ql: --synthetic takes no --bvh or --reference-csv");
     }
-    source = "a synthetic 25-frame walk";
-    return ql::synthetic_walk(25);
+    source = "a synthetic walk";
+    return ql::synthetic_walk(std::uint32_t(flags.integer("frames")));
 }
 
 void write_error_curves(const std::string& path, const ql::Result& result) {
@@ -56,9 +55,8 @@ void write_q_tables(const std::string& path, const ql::Result& result) {
 
 int run_ql(int argc, char** argv) {
     using Kind = Flag::Kind;
-    const ql::Config defaults;
     Flags flags("ql", "The paper's Q-learning controller: B characters, one Watkins Q(lambda) learner per transformation.",
-                {
+                join_flags(std::vector<Flag>{
                     {"characters", Kind::integer, "1", "B: characters learning at once", 1, 4e9},
                     {"iterations", Kind::integer, "20", "iterations; the greedy error is recorded after each", 1, 1e6},
                     {"steps", Kind::integer, "40", "steps (episodes through every frame) per iteration", 1, 1e6},
@@ -70,13 +68,10 @@ int run_ql(int argc, char** argv) {
                     {"translation-actions", Kind::integer, "11", "actions of channels ending in 'position'", 2, 1e6},
                     {"rotation-actions", Kind::integer, "40", "actions of every other channel", 2, 1e6},
                     {"seed", Kind::integer, "1", "seed of the exploration's random numbers", 0, 9.2e18},
-                    {"backend", Kind::choice, "auto", "where the learners run (auto: Vulkan if a device exists)", 0, 0,
-                     {"cpu", "vulkan", "auto"}},
-                    {"reference", Kind::text, "", "reference motion as CSV (channel names, start row, frame rows)"},
-                    {"bvh", Kind::text, "", "reference motion as BVH: its walk cycle's six learnable channels"},
+                    {"synthetic", Kind::toggle, "", "learn a synthetic walk of --frames frames instead of motion capture"},
                     {"out", Kind::text, "", "folder for errors.csv and greedy_motion.csv (and q_tables.csv)"},
                     {"q-tables", Kind::toggle, "", "also write every learner's final Q table to q_tables.csv"},
-                });
+                }, reference_flags(), backend_flags()));
     flags.parse(argc, argv, 2);
     if (flags.help_requested()) {
         std::cout << flags.help();
@@ -99,7 +94,7 @@ int run_ql(int argc, char** argv) {
 
     std::string source;
     const motion::Reference reference = reference_from(flags, source);
-    std::unique_ptr<Backend> backend = make_backend({parse_backend_choice(flags.text("backend")), std::nullopt, 0}, std::cerr);
+    std::unique_ptr<Backend> backend = backend_from(flags);
     const ql::Result result = ql::run(*backend, reference, config);
 
     std::cout << "reference " << source << ": " << reference.frames << " frames x " << reference.transforms()
