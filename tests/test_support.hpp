@@ -55,3 +55,51 @@ inline motion::Reference walk_reference(std::uint32_t frames = 25, std::uint32_t
 }
 
 }  // namespace pe::test
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <fstream>
+#include <iterator>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace pe::test {
+
+struct CommandResult {
+    int exit_code = -1;
+    std::string output;   // stdout and stderr together
+};
+
+// Runs the popengine CLI with `arguments` (shell words) and captures what it printed.
+inline CommandResult run_cli(const std::string& arguments) {
+    const std::filesystem::path log = std::filesystem::temp_directory_path() /
+                                      ("popengine_cli_" + std::to_string(::getpid()) + ".log");
+    const int status = std::system((std::string(POPENGINE_CLI) + " " + arguments + " >" + log.string() + " 2>&1").c_str());
+    CommandResult result;
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream in(log);
+    result.output.assign(std::istreambuf_iterator<char>(in), {});
+    std::filesystem::remove(log);
+    return result;
+}
+
+// A fresh empty folder under the system's temporary directory, removed with the object.
+class TemporaryFolder {
+public:
+    explicit TemporaryFolder(const std::string& name)
+        : path_(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+        std::filesystem::remove_all(path_);
+        std::filesystem::create_directories(path_);
+    }
+    ~TemporaryFolder() {
+        std::error_code ignored;
+        std::filesystem::remove_all(path_, ignored);
+    }
+    const std::filesystem::path& path() const { return path_; }
+
+private:
+    std::filesystem::path path_;
+};
+
+}  // namespace pe::test

@@ -36,7 +36,7 @@ double tick_step(double span, int count) {
 
 std::string line_chart_svg(const std::string& title, const std::string& x_label, const std::string& y_label,
                            const std::vector<Series>& series) {
-    const double width = 720, height = 440, left = 70, right = 170, top = 40, bottom = 55;
+    const double width = 780, height = 440, left = 70, right = 220, top = 40, bottom = 55;
     std::size_t points = 2;
     double y_max = 0;
     for (const Series& s : series) {
@@ -60,7 +60,7 @@ std::string line_chart_svg(const std::string& title, const std::string& x_label,
     for (double v = 0; v <= y_max + 1e-9; v += y_step) {
         svg << "<line x1=\"" << left << "\" x2=\"" << left + plot_w << "\" y1=\"" << py(v) << "\" y2=\"" << py(v)
             << "\" stroke=\"#ddd\"/><text x=\"" << left - 6 << "\" y=\"" << py(v) + 4 << "\" text-anchor=\"end\">"
-            << std::setprecision(v < 10 ? 2 : 0) << v << std::setprecision(2) << "</text>\n";
+            << std::setprecision(y_step < 1 ? 2 : 0) << v << std::setprecision(2) << "</text>\n";
     }
     const double x_step = std::max(1.0, tick_step(double(points - 1), 10));
     for (double i = 0; i <= double(points - 1) + 1e-9; i += x_step) {
@@ -74,8 +74,17 @@ std::string line_chart_svg(const std::string& title, const std::string& x_label,
         << escape(y_label) << "</text>\n";
     for (std::size_t k = 0; k < series.size(); ++k) {
         const Series& s = series[k];
-        svg << "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" << s.color << "\" points=\"";
-        for (std::size_t i = 0; i < s.y.size(); ++i) svg << px(double(i)) << "," << py(s.y[i]) << " ";
+        // A value that is not finite (no measurement at that x) breaks the line.
+        svg << "<path fill=\"none\" stroke-width=\"2\" stroke=\"" << s.color << "\" d=\"";
+        bool drawing = false;
+        for (std::size_t i = 0; i < s.y.size(); ++i) {
+            if (!std::isfinite(s.y[i])) {
+                drawing = false;
+                continue;
+            }
+            svg << (drawing ? "L" : "M") << px(double(i)) << "," << py(s.y[i]) << " ";
+            drawing = true;
+        }
         svg << "\"/>\n";
         const double ly = top + 14 + 20.0 * double(k);
         svg << "<line x1=\"" << left + plot_w + 12 << "\" x2=\"" << left + plot_w + 36 << "\" y1=\"" << ly << "\" y2=\"" << ly

@@ -1,0 +1,255 @@
+// `popengine learn`, the main job: learns the reference walk with the GA (the paper's settings) and with QL on
+// the best available backend, and writes a results folder: learned BVH files, reference-vs-learned values, the
+// error per iteration (the paper's Figure 8) as CSV and SVG, a filmstrip of the skeletons, and a summary.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "backend.hpp"
+#include "cli/commands.hpp"
+#include "cli/common_flags.hpp"
+#include "cli/ga_output.hpp"
+#include "cli/json.hpp"
+#include "errors.hpp"
+#include "ga/ga.hpp"
+#include "motion/bvh.hpp"
+#include "ql/ql.hpp"
+#include "report/svg.hpp"
+
+namespace pe::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Progress on one redrawn line where stderr is a terminal, plain lines otherwise.
+class ProgressBar {
+public:
+    ProgressBar() : terminal_(isatty(STDERR_FILENO) == 1) {}
+    void show(const std::string& what, std::uint32_t done, std::uint32_t total, const std::string& detail) {
+        if (!terminal_) {
+            if (done == total || done % 10 == 0) std::cerr << what << " " << done << "/" << total << " " << detail << "\n";
+            return;
+        }
+        const int width = 30;
+        const int filled = total ? int(double(done) / total * width) : width;
+        std::cerr << "\r" << what << " [" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done
+                  << "/" << total << " " << detail << "\033[K" << (done == total ? "\n" : "") << std::flush;
+    }
+
+private:
+    bool terminal_;
+};
+
+// The results are written into a fresh folder beside the target, then swapped in whole: an existing results
+// folder is never left half-overwritten, and an unwritable place fails before any learning.
+class ResultsFolder {
+public:
+    explicit ResultsFolder(fs::path target) : target_(std::move(target)) {
+        staging_ = target_;
+        staging_ += ".partial-" + std::to_string(getpid());
+        std::error_code error;
+        fs::remove_all(staging_, error);
+        fs::create_directories(staging_, error);
+        if (error) throw InputError("popengine learn: cannot create the results folder beside " + target_.string() + ": " + error.message());
+    }
+    ~ResultsFolder() {
+        std::error_code ignored;
+        if (!committed_) fs::remove_all(staging_, ignored);
+    }
+    std::string file(const std::string& name) const { return (staging_ / name).string(); }
+    void commit() {
+        fs::path previous = target_;
+        previous += ".previous-" + std::to_string(getpid());
+        std::error_code error;
+        const bool existed = fs::exists(target_);
+        if (existed) fs::rename(target_, previous, error);
+        if (!error) fs::rename(staging_, target_, error);
+        if (error) {
+            throw InputError("popengine learn: could not move the results into " + target_.string() + ": " + error.message() +
+                             " (they are in " + staging_.string() + ")");
+        }
+        committed_ = true;
+        if (existed) fs::remove_all(previous, error);
+    }
+
+private:
+    fs::path target_;
+    fs::path staging_;
+    bool committed_ = false;
+};
+
+void write_text(const std::string& path, const std::string& text) {
+    motion::write_file_atomically(path, [&](std::ostream& out) { out << text; });
+}
+
+double mean_abs_difference(const motion::Reference& a, const motion::Reference& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < a.values.size(); ++i) sum += std::abs(a.values[i] - b.values[i]);
+    return sum / double(a.values.size());
+}
+
+std::vector<Flag> learn_flags() {
+    using Kind = Flag::Kind;
+    return {
+        {"ql-characters", Kind::integer, "100", "QL: characters learning at once (the best one is reported)", 1, 1e8},
+        {"ql-iterations", Kind::integer, "20", "QL: iterations (the paper: 20)", 1, 1e6},
+        {"ql-steps", Kind::integer, "40", "QL: steps per iteration (the paper: 20 or 40)", 1, 1e6},
+        {"out", Kind::text, "results", "the results folder (replaced whole when the run succeeds)"},
+    };
+}
+
+}  // namespace
+
+int run_learn(int argc, char** argv) {
+    Flags flags("learn", "The main job: learn a walk with the GA and with QL, write a results folder.",
+                join_flags(learn_flags(), ga_config_flags(), reference_flags(), backend_flags()));
+    flags.parse(argc, argv, 2);
+    if (flags.help_requested()) {
+        std::cout << flags.help();
+        return 0;
+    }
+    ga::Config ga_config = ga_config_from(flags);
+    ga_config.follow_motion_error = true;
+    ql::Config ql_config;
+    ql_config.characters = std::uint32_t(flags.integer("ql-characters"));
+    ql_config.iterations = std::uint32_t(flags.integer("ql-iterations"));
+    ql_config.steps = std::uint32_t(flags.integer("ql-steps"));
+    ql_config.seed = ga_config.seed;
+    ql_config.validate();
+
+    const LoadedReference loaded = load_reference(flags);
+    const motion::Reference& reference = loaded.reference;
+    ResultsFolder folder(flags.text("out"));
+    auto backend = backend_from(flags);
+    std::cout << "reference " << loaded.source << ": " << reference.frames << " frames x " << reference.transforms()
+              << " transformations; backend " << backend->name() << " (" << backend->device_description() << ")\n";
+
+    std::cout.flush();   // the progress goes to stderr: keep the two in order on a shared terminal or pipe
+    ProgressBar bar;
+    const std::uint32_t populations = std::uint32_t(ga_config.settings.size() * ga_config.trials) *
+                                      (ga_config.layout == ga::Layout::clustered ? reference.frames : 1);
+    const ga::Result ga_result = ga::run(*backend, reference, ga_config, [&](std::uint32_t generation, std::uint32_t running) {
+        bar.show("GA generation", generation == 0 || running == 0 ? (running == 0 ? ga_config.max_generations : 0) : generation,
+                 ga_config.max_generations, std::to_string(running) + " of " + std::to_string(populations) + " populations running");
+    });
+    const ga::TrialResult& ga_trial = ga_result.trials.front();
+    bar.show("QL", 0, 1, std::to_string(ql_config.characters) + " characters x " + std::to_string(reference.transforms()) + " learners");
+    const ql::Result ql_result = ql::run(*backend, reference, ql_config);
+    bar.show("QL", 1, 1, "done");
+    const motion::Reference ql_motion = ql_result.motion(reference, ql_result.best_character);
+
+    // Learned values, curves and pictures.
+    motion::write_reference_csv_file(folder.file("reference.csv"), reference);
+    motion::write_reference_csv_file(folder.file("ga_learned.csv"), ga_trial.learned);
+    motion::write_reference_csv_file(folder.file("ql_learned.csv"), ql_motion);
+    motion::write_file_atomically(folder.file("reference_vs_learned.csv"), [&](std::ostream& out) {
+        out << "frame,channel,reference,ga,ql\n" << std::setprecision(9);
+        for (std::uint32_t f = 0; f < reference.frames; ++f)
+            for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
+                out << f << "," << reference.channels[t] << "," << reference.value(f, t) << "," << ga_trial.learned.value(f, t)
+                    << "," << ql_motion.value(f, t) << "\n";
+            }
+    });
+    // Iteration i: the GA after generation i (0 = the initial population), QL after iteration i.
+    motion::write_file_atomically(folder.file("error_per_iteration.csv"), [&](std::ostream& out) {
+        out << "iteration,ga_motion_error,ql_error_mean,ql_error_min,ql_error_max\n" << std::setprecision(9);
+        const std::size_t rows = std::max(ga_trial.motion_error_curve.size(), std::size_t(ql_result.iterations) + 1);
+        for (std::size_t i = 0; i < rows; ++i) {
+            out << i << ",";
+            if (i < ga_trial.motion_error_curve.size()) out << ga_trial.motion_error_curve[i];
+            out << ",";
+            if (i >= 1 && i <= ql_result.iterations) {
+                out << ql_result.error_mean[i - 1] << "," << ql_result.error_min[i - 1] << "," << ql_result.error_max[i - 1];
+            } else {
+                out << ",,";
+            }
+            out << "\n";
+        }
+    });
+    std::vector<double> ga_curve(ga_trial.motion_error_curve.begin(), ga_trial.motion_error_curve.end());
+    std::vector<double> ql_curve = {std::numeric_limits<double>::quiet_NaN()};
+    ql_curve.insert(ql_curve.end(), ql_result.error_mean.begin(), ql_result.error_mean.end());
+    std::vector<double> ql_best_curve = {std::numeric_limits<double>::quiet_NaN()};
+    for (std::uint32_t i = 0; i < ql_result.iterations; ++i) {
+        ql_best_curve.push_back(ql_result.character_errors[std::size_t(i) * ql_result.characters + ql_result.best_character]);
+    }
+    write_text(folder.file("error_per_iteration.svg"),
+               report::line_chart_svg("Error per iteration (" + loaded.source + ")", "iteration (GA: generation)",
+                                      "mean |learned - original|",
+                                      {{"GA, best chromosomes", "#1f77b4", ga_curve},
+                                       {"QL, mean of characters", "#ff7f0e", ql_curve},
+                                       {"QL, best character", "#d62728", ql_best_curve}}));
+
+    std::vector<std::string> written = {"reference.csv", "ga_learned.csv", "ql_learned.csv", "reference_vs_learned.csv",
+                                        "error_per_iteration.csv", "error_per_iteration.svg"};
+    if (!loaded.clip.joints.empty()) {
+        const motion::Clip reference_clip = motion::apply_learned(loaded.clip, loaded.spec, reference);
+        const motion::Clip ga_clip = motion::apply_learned(loaded.clip, loaded.spec, ga_trial.learned);
+        const motion::Clip ql_clip = motion::apply_learned(loaded.clip, loaded.spec, ql_motion);
+        motion::write_bvh_file(folder.file("reference_cycle.bvh"), reference_clip);
+        motion::write_bvh_file(folder.file("ga_learned.bvh"), ga_clip);
+        motion::write_bvh_file(folder.file("ql_learned.bvh"), ql_clip);
+        std::vector<std::uint32_t> frames;
+        for (std::uint32_t f = 0; f < reference.frames; f += std::max(1u, reference.frames / 6)) frames.push_back(f);
+        write_text(folder.file("filmstrip.svg"),
+                   report::filmstrip_svg("Reference and learned walks over the cycle",
+                                         {{"reference", "#444444", &reference_clip},
+                                          {"GA", "#1f77b4", &ga_clip},
+                                          {"QL", "#ff7f0e", &ql_clip}},
+                                         frames));
+        written.insert(written.end(), {"reference_cycle.bvh", "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg"});
+    }
+
+    const double ga_error = ga_trial.motion_error;
+    const double ql_error = mean_abs_difference(ql_motion, reference);
+    motion::write_file_atomically(folder.file("summary.json"), [&](std::ostream& out) {
+        out << std::setprecision(7);
+        JsonWriter json(out);
+        json.begin_object();
+        json.field("reference", loaded.source).field("frames", reference.frames).field("channels", reference.channels);
+        json.field("backend", backend->name()).field("device", backend->device_description());
+        json.key("ga").begin_object();
+        json.field("pairing", ga::to_string(ga_trial.setting.pairing)).field("mating", ga::to_string(ga_trial.setting.mating));
+        json.field("layout", ga::to_string(ga_config.layout)).field("population", ga_config.population);
+        json.field("max_generations", ga_config.max_generations).field("acceptable_cost", ga_config.acceptable_cost);
+        json.field("steps", ga_trial.steps).field("cost", ga_trial.cost).field("motion_error", ga_error);
+        json.field("seconds", ga_result.seconds).field("evaluations", ga_result.evaluations);
+        json.field("motion_error_curve", ga_trial.motion_error_curve);
+        json.end_object();
+        json.key("ql").begin_object();
+        json.field("characters", ql_config.characters).field("iterations", ql_config.iterations).field("steps", ql_config.steps);
+        json.field("best_character", ql_result.best_character).field("motion_error", ql_error);
+        json.field("seconds", ql_result.learn_seconds).field("q_updates", ql_result.q_updates);
+        json.field("error_mean", ql_result.error_mean);
+        json.end_object();
+        json.field("files", written);
+        json.end_object();
+    });
+    written.push_back("summary.json");
+    folder.commit();
+
+    std::cout << std::fixed << std::setprecision(3) << "\n"
+              << std::left << std::setw(34) << "controller" << std::right << std::setw(12) << "iterations" << std::setw(14)
+              << "motion error" << std::setw(12) << "seconds" << "\n"
+              << std::left << std::setw(34)
+              << ("GA " + ga::to_string(ga_trial.setting.pairing) + "/" + ga::to_string(ga_trial.setting.mating) + ", N=" +
+                  std::to_string(ga_config.population))
+              << std::right << std::setw(12) << ga_trial.steps << std::setw(14) << ga_error << std::setw(12) << ga_result.seconds
+              << "\n"
+              << std::left << std::setw(34)
+              << ("QL best of " + std::to_string(ql_config.characters) + ", " + std::to_string(ql_config.steps) + " steps")
+              << std::right << std::setw(12) << ql_config.iterations << std::setw(14) << ql_error << std::setw(12)
+              << ql_result.learn_seconds << "\n"
+              << "motion error: mean |learned - original| over " << reference.frames << " frames x " << reference.transforms()
+              << " channels (" << reference.channels.front() << " ... in the file's units and degrees)\n"
+              << "wrote " << flags.text("out") << "/: ";
+    for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? ", " : "") << written[i];
+    std::cout << "\n";
+    return 0;
+}
+
+}  // namespace pe::cli
