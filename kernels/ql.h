@@ -19,6 +19,8 @@
 //   QL_ACTIONS, QL_FRAMES, QL_START
 //   QL_LEARNER_ONLY, QL_LEARNER_PARAM, QL_LEARNER_ARG   how the learner is passed (nothing in GLSL, where those
 //                         names are the shader's globals; a QlLearner in C++)
+//   QL_PRECISE            GLSL `precise`: a device must not fuse these multiply-adds, as the C++ (built with
+//                         -ffp-contract=off) does not, or a last-bit difference could flip a greedy action
 #ifndef POPENGINE_KERNELS_QL_H
 #define POPENGINE_KERNELS_QL_H
 #include "common.h"
@@ -45,6 +47,7 @@ struct QlLearner {
 #define QL_LEARNER_ONLY QlLearner learner
 #define QL_LEARNER_PARAM QlLearner learner,
 #define QL_LEARNER_ARG learner,
+#define QL_PRECISE
 #endif
 
 // Distinguishes the QL streams of Philox counters from any other user of the same seed.
@@ -104,7 +107,7 @@ KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint charact
     uint trace_first = 0u;   // the oldest frame whose trace is non-zero
     for (uint f = 0u; f < QL_FRAMES; ++f) {
         learned += QL_ACTION_VALUE(action);
-        float target = ql_reward(learned, QL_ORIGINAL(f));
+        QL_PRECISE float target = ql_reward(learned, QL_ORIGINAL(f));
         uint next_action = 0u;
         bool next_explores = false;
         uint next = f + 1u;
@@ -122,7 +125,8 @@ KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint charact
         float trace = 1.0f;
         for (uint k = next; k > trace_first; --k) {
             uint s = k - 1u;
-            QL_Q(s, QL_PATH(s)) += step * trace;
+            QL_PRECISE float updated = QL_Q(s, QL_PATH(s)) + step * trace;
+            QL_Q(s, QL_PATH(s)) = updated;
             trace *= decay;
         }
         if (next_explores) trace_first = next;
@@ -155,6 +159,7 @@ KERNEL_FN float ql_greedy_rollout(QL_LEARNER_ONLY) {
 #undef QL_LEARNER_ONLY
 #undef QL_LEARNER_PARAM
 #undef QL_LEARNER_ARG
+#undef QL_PRECISE
 #endif
 
 #endif

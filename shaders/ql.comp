@@ -28,15 +28,13 @@ layout(push_constant) uniform Push {
     uint first_character;   // of this chunk in the batch: names the random streams
     uint characters;        // in this chunk
     uint iteration;
-    uint iterations;
     uint steps;             // episodes per iteration
     uint first_step;        // of this slice, within the iteration
     uint episodes;          // in this slice
     float alpha;
     float gamma;
     float lambda;
-    float epsilon_first;
-    float epsilon_last;
+    float epsilon;          // of this iteration (kernels/ql.h: ql_epsilon, on the host)
     uint flags;
 } push;
 
@@ -55,6 +53,7 @@ uint path[FRAMES];
 #define QL_LEARNER_ONLY
 #define QL_LEARNER_PARAM
 #define QL_LEARNER_ARG
+#define QL_PRECISE precise
 #include "ql.h"
 
 void main() {
@@ -71,10 +70,9 @@ void main() {
             for (uint a = 0u; a < actions; ++a) QL_Q(s, a) = 0.0;
     }
     uvec2 key = uvec2(push.key_low, push.key_high);
-    float epsilon = ql_epsilon(push.iteration, push.iterations, push.epsilon_first, push.epsilon_last);
     for (uint e = 0u; e < push.episodes; ++e) {
         ql_episode(key, push.iteration * push.steps + push.first_step + e, push.first_character + character, transform,
-                   epsilon, push.alpha, push.gamma, push.lambda);
+                   push.epsilon, push.alpha, push.gamma, push.lambda);
     }
     if ((push.flags & ROLL_OUT) != 0u) {
         errors[(push.iteration * TRANSFORMS + transform) * push.characters + character] = ql_greedy_rollout();

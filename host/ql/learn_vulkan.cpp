@@ -11,6 +11,7 @@
 #include <string>
 
 #include "errors.hpp"
+#include "kernel_math.hpp"
 #include "ql/learners.hpp"
 #include "vulkan/context.hpp"
 
@@ -25,9 +26,8 @@ namespace {
 struct Push {
     std::uint32_t key_low, key_high;
     std::uint32_t first_character, characters;
-    std::uint32_t iteration, iterations, steps, first_step, episodes;
-    float alpha, gamma, lambda;
-    float epsilon_first, epsilon_last;
+    std::uint32_t iteration, steps, first_step, episodes;
+    float alpha, gamma, lambda, epsilon;
     std::uint32_t flags;
 };
 const std::uint32_t kZeroTables = 1, kRollOut = 2;
@@ -140,6 +140,7 @@ Learned learn_on_vulkan(vk::Context& context, const Problem& problem, const Conf
     const vk::Pipeline& pipeline = context.pipeline(kShader, {lanes, frames, transforms, problem.max_actions});
     vk::Sequence sequence(context);
     for (std::uint32_t i = 0; i < config.iterations; ++i) {
+        const float epsilon = kernel::ql_epsilon(i, config.iterations, config.epsilon_first, config.epsilon_last);
         for (std::uint32_t first_step = 0; first_step < config.steps; first_step += plan.episodes_per_slice) {
             const std::uint32_t episodes = std::min(plan.episodes_per_slice, config.steps - first_step);
             const std::uint32_t flags = (i == 0 && first_step == 0 ? kZeroTables : 0) |
@@ -147,9 +148,8 @@ Learned learn_on_vulkan(vk::Context& context, const Problem& problem, const Conf
             if (i != 0 || first_step != 0) sequence.barrier();
             for (const Chunk& chunk : chunks) {
                 const Push push{std::uint32_t(config.seed), std::uint32_t(config.seed >> 32), chunk.first_character,
-                                chunk.characters, i, config.iterations, config.steps, first_step, episodes,
-                                config.alpha, config.gamma, config.lambda, config.epsilon_first, config.epsilon_last,
-                                flags};
+                                chunk.characters, i, config.steps, first_step, episodes,
+                                config.alpha, config.gamma, config.lambda, epsilon, flags};
                 const vk::BufferRange bindings[] = {{&problem_buffer}, {&counts_buffer}, {&chunk.tables},
                                                     {&chunk.errors}, {&chunk.policies}};
                 sequence.dispatch(pipeline, bindings, &push, std::uint32_t(workgroups(problem, chunk.characters, lanes)));
