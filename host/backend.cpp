@@ -1,5 +1,6 @@
 #include "backend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <ostream>
 
@@ -88,6 +89,47 @@ void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_
         throw InputError("chromosome (" + std::to_string(population) + ", " + std::to_string(chromosome) +
                          ") lies outside the batch " + batch.shape().to_string());
     }
+}
+
+namespace {
+
+// Two writes to one slot would race on a device: each destination may be written once.
+void check_distinct_destinations(std::vector<std::uint64_t> slots, const char* what) {
+    std::sort(slots.begin(), slots.end());
+    if (std::adjacent_find(slots.begin(), slots.end()) != slots.end()) {
+        throw InputError(std::string(what) + ": a chromosome is written twice");
+    }
+}
+
+}  // namespace
+
+void check_migrations(const Batch& batch, std::span<const Migration> migrations) {
+    std::vector<std::uint64_t> destinations;
+    for (const Migration& m : migrations) {
+        check_chromosome(batch, m.from_population, m.from_chromosome);
+        check_chromosome(batch, m.to_population, m.to_chromosome);
+        const std::vector<std::uint32_t>& rows = batch.targets().row_of_population;
+        if (rows[m.from_population] != rows[m.to_population]) {
+            throw InputError("migrate: populations " + std::to_string(m.from_population) + " and " +
+                             std::to_string(m.to_population) + " learn different targets");
+        }
+        destinations.push_back(batch.layout().slot(m.to_population, m.to_chromosome));
+    }
+    check_distinct_destinations(std::move(destinations), "migrate");
+}
+
+void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
+                               std::span<const float> genes, std::span<const float> costs) {
+    if (genes.size() != which.size() * batch.shape().genes || costs.size() != which.size()) {
+        throw InputError("write_chromosomes: " + std::to_string(which.size()) + " chromosomes need " +
+                         std::to_string(which.size() * batch.shape().genes) + " genes and as many costs");
+    }
+    std::vector<std::uint64_t> destinations;
+    for (auto [p, c] : which) {
+        check_chromosome(batch, p, c);
+        destinations.push_back(batch.layout().slot(p, c));
+    }
+    check_distinct_destinations(std::move(destinations), "write_chromosomes");
 }
 
 std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets) {

@@ -53,6 +53,14 @@ struct ChildRecord {
     std::uint32_t child_index;   // within its population this generation
 };
 
+// One chromosome copied over another, genes and cost: an island's migrant.
+struct Migration {
+    std::uint32_t from_population;
+    std::uint32_t from_chromosome;
+    std::uint32_t to_population;
+    std::uint32_t to_chromosome;
+};
+
 // A batch's populations as they live in one backend.
 class Batch {
 public:
@@ -98,6 +106,12 @@ public:
     // Makes, mutates and costs the children (grouped by ascending population); child_costs[i] is children[i]'s.
     virtual void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
                        std::span<float> child_costs) = 0;
+    // Islands: copies every migration's source over its destination inside the backend, every source read
+    // before any destination is written.
+    virtual void migrate(Batch& batch, std::span<const Migration> migrations) = 0;
+    // Overwrites the named chromosomes with genes [i][gene] and their costs: migrants from another process.
+    virtual void write_chromosomes(Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
+                                   std::span<const float> genes, std::span<const float> costs) = 0;
     // Genes of the named chromosomes, (population, chromosome) each: [i][gene].
     virtual std::vector<float> read_chromosomes(const Batch& batch,
                                                 std::span<const std::pair<std::uint32_t, std::uint32_t>> which) = 0;
@@ -112,6 +126,9 @@ public:
 void check_ga_parameters(const Batch& batch, const GaParameters& parameters);
 void check_children(const Batch& batch, std::span<const ChildRecord> children, std::span<const float> child_costs);
 void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_t chromosome);
+void check_migrations(const Batch& batch, std::span<const Migration> migrations);
+void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
+                               std::span<const float> genes, std::span<const float> costs);
 
 // Bytes of backend memory a batch takes: genes, one cost per slot, targets.
 std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets);

@@ -177,6 +177,31 @@ public:
         });
     }
 
+    void migrate(Batch& batch, std::span<const Migration> migrations) override {
+        check_migrations(batch, migrations);
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> sources, destinations;
+        for (const Migration& m : migrations) {
+            sources.push_back({m.from_population, m.from_chromosome});
+            destinations.push_back({m.to_population, m.to_chromosome});
+        }
+        const std::vector<float> genes = read_chromosomes(batch, sources);
+        std::vector<float> costs;
+        for (auto [p, c] : sources) costs.push_back(as_cpu(batch).costs[batch.layout().slot(p, c)]);
+        write_chromosomes(batch, destinations, genes, costs);
+    }
+
+    void write_chromosomes(Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
+                           std::span<const float> genes, std::span<const float> costs) override {
+        check_written_chromosomes(batch, which, genes, costs);
+        CpuBatch& cpu = as_cpu(batch);
+        const TileLayout& layout = batch.layout();
+        for (std::size_t i = 0; i < which.size(); ++i) {
+            const auto [p, c] = which[i];
+            for (std::uint32_t g = 0; g < layout.genes; ++g) cpu.genes[layout.gene(p, c, g)] = genes[i * layout.genes + g];
+            cpu.costs[layout.slot(p, c)] = costs[i];
+        }
+    }
+
     std::vector<float> read_chromosomes(const Batch& batch,
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
         const CpuBatch& cpu = static_cast<const CpuBatch&>(batch);

@@ -9,6 +9,7 @@ extern const std::span<const std::uint32_t> cost;
 extern const std::span<const std::uint32_t> philox_fill;
 extern const std::span<const std::uint32_t> ga_init;
 extern const std::span<const std::uint32_t> ga_breed;
+extern const std::span<const std::uint32_t> ga_migrate;
 }  // namespace pe::spirv
 
 namespace pe::shaders {
@@ -49,9 +50,17 @@ struct GaBreedDispatch {
 };
 inline constexpr std::uint32_t kBreedWorkgroupSize = 64;
 
+// ga_migrate.comp's Dispatch block.
+struct GaMigrateDispatch {
+    std::uint32_t workgroups[3];
+    std::uint32_t move_count;
+};
+inline constexpr std::uint32_t kMigrateWorkgroupSize = 64;
+
 inline const vk::Shader cost{"cost.comp", spirv::cost, 4, sizeof(CostPush)};
 inline const vk::Shader ga_init{"ga_init.comp", spirv::ga_init, 6, sizeof(GaInitPush)};
 inline const vk::Shader ga_breed{"ga_breed.comp", spirv::ga_breed, 8, sizeof(GaBreedPush)};
+inline const vk::Shader ga_migrate{"ga_migrate.comp", spirv::ga_migrate, 5, 0};
 inline const vk::Shader philox_fill{"philox_fill.comp", spirv::philox_fill, 1, sizeof(PhiloxPush)};
 
 }  // namespace pe::shaders

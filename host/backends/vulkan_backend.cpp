@@ -63,6 +63,16 @@ public:
     std::map<std::uint32_t, std::unique_ptr<vk::Sequence>> score_sequences;   // by round
     std::unique_ptr<vk::Sequence> write_sequence;
     std::unique_ptr<vk::Sequence> breed_sequence;
+
+    // Islands: migrants pass through `migrants` (genes then cost each); `moves` holds per chunk a gather region
+    // and a scatter region of (slot, migrant) pairs, `move_dispatch` their counts.
+    std::uint32_t migrant_capacity = 0;
+    vk::Buffer migrants;
+    vk::Buffer moves;
+    vk::Buffer move_dispatch;
+    std::vector<std::uint64_t> moves_offset;   // per chunk: first pair of its gather region; scatter follows
+    std::unique_ptr<vk::Sequence> migrate_sequence;
+    std::unique_ptr<vk::Sequence> scatter_sequence;
 };
 
 std::uint64_t round_up(std::uint64_t value, std::uint64_t multiple) { return (value + multiple - 1) / multiple * multiple; }
@@ -216,6 +226,41 @@ public:
         }
     }
 
+    void migrate(Batch& batch, std::span<const Migration> migrations) override {
+        check_migrations(batch, migrations);
+        VulkanBatch& vb = as_vulkan(batch);
+        prepare_migrants(vb, std::uint32_t(migrations.size()));
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> gathers, scatters;
+        for (std::uint32_t i = 0; i < migrations.size(); ++i) {
+            gathers.push_back({batch.layout().slot(migrations[i].from_population, migrations[i].from_chromosome), i});
+            scatters.push_back({batch.layout().slot(migrations[i].to_population, migrations[i].to_chromosome), i});
+        }
+        write_moves(vb, 0, gathers);
+        write_moves(vb, 1, scatters);
+        if (!vb.migrate_sequence) vb.migrate_sequence = record_moves(vb, true);
+        vb.migrate_sequence->run();
+    }
+
+    void write_chromosomes(Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
+                           std::span<const float> genes, std::span<const float> costs) override {
+        check_written_chromosomes(batch, which, genes, costs);
+        VulkanBatch& vb = as_vulkan(batch);
+        prepare_migrants(vb, std::uint32_t(which.size()));
+        const std::uint32_t g_count = batch.shape().genes;
+        std::vector<float> staged;
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> scatters;
+        for (std::uint32_t i = 0; i < which.size(); ++i) {
+            staged.insert(staged.end(), genes.begin() + std::ptrdiff_t(i) * g_count, genes.begin() + std::ptrdiff_t(i + 1) * g_count);
+            staged.push_back(costs[i]);
+            scatters.push_back({batch.layout().slot(which[i].first, which[i].second), i});
+        }
+        context_.upload(vb.migrants, 0, staged.data(), staged.size() * 4);
+        write_moves(vb, 0, {});
+        write_moves(vb, 1, scatters);
+        if (!vb.scatter_sequence) vb.scatter_sequence = record_moves(vb, false);
+        vb.scatter_sequence->run();
+    }
+
     std::vector<float> read_chromosomes(const Batch& batch,
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
         const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
@@ -296,6 +341,83 @@ private:
                                                 {&batch.target_rows}, {&batch.row_of_population},
                                                 batch.slots_of(batch.chosen, chunk), {&batch.ga_settings}};
             sequence->dispatch(pipeline, bindings, &push, chunk.tiles);
+        }
+        return sequence;
+    }
+
+    // Buffers for `count` migrants, made (and the recordings that bind them dropped) when more are needed.
+    void prepare_migrants(VulkanBatch& batch, std::uint32_t count) {
+        if (!batch.moves_offset.empty() && count <= batch.migrant_capacity) return;
+        const std::uint64_t alignment = std::max<std::uint64_t>(16, context_.device_info().min_storage_buffer_offset_alignment);
+        batch.migrant_capacity = std::max<std::uint32_t>({count, 64u, batch.migrant_capacity * 2});
+        batch.migrants = vk::Buffer(context_, std::uint64_t(batch.migrant_capacity) * (batch.shape().genes + 1) * 4,
+                                    vk::MemoryUse::upload);
+        std::uint64_t pairs = 0;
+        batch.moves_offset.clear();
+        for (const TileChunk& chunk : batch.plan.chunks) {
+            batch.moves_offset.push_back(pairs);
+            pairs += 2 * (round_up(std::uint64_t(chunk.tiles) * batch.layout().tile_width * 8, alignment) / 8);
+        }
+        batch.moves = vk::Buffer(context_, pairs * 8, vk::MemoryUse::upload);
+        batch.move_dispatch = vk::Buffer(context_, 2 * move_dispatch_stride() * batch.plan.chunks.size(), vk::MemoryUse::upload);
+        batch.migrate_sequence.reset();
+        batch.scatter_sequence.reset();
+    }
+
+    std::uint64_t move_dispatch_stride() const {
+        return round_up(sizeof(shaders::GaMigrateDispatch),
+                        std::max<std::uint64_t>(16, context_.device_info().min_storage_buffer_offset_alignment));
+    }
+
+    std::uint64_t region_pairs(const VulkanBatch& batch, std::size_t chunk) const {
+        const std::uint64_t end = chunk + 1 < batch.moves_offset.size() ? batch.moves_offset[chunk + 1] : batch.moves.size() / 8;
+        return (end - batch.moves_offset[chunk]) / 2;
+    }
+
+    // Writes the (global slot, migrant) pairs of one direction (0 gather, 1 scatter) into their chunks' regions,
+    // as slots relative to the chunk, and each chunk's count.
+    void write_moves(VulkanBatch& batch, int direction, std::vector<std::pair<std::uint64_t, std::uint32_t>> moves) {
+        std::sort(moves.begin(), moves.end());
+        auto* pairs = static_cast<std::uint32_t*>(batch.moves.mapped());
+        auto* dispatch = static_cast<std::uint8_t*>(batch.move_dispatch.mapped());
+        const std::uint64_t width = batch.layout().tile_width;
+        std::size_t next = 0;
+        for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
+            const TileChunk& chunk = batch.plan.chunks[k];
+            const std::uint64_t first_slot = chunk.first_tile * width;
+            const std::uint64_t end_slot = (chunk.first_tile + chunk.tiles) * width;
+            std::uint32_t count = 0;
+            std::uint32_t* region = pairs + 2 * (batch.moves_offset[k] + std::uint64_t(direction) * region_pairs(batch, k));
+            for (; next < moves.size() && moves[next].first < end_slot; ++next, ++count) {
+                region[2 * count] = std::uint32_t(moves[next].first - first_slot);
+                region[2 * count + 1] = moves[next].second;
+            }
+            const shaders::GaMigrateDispatch counts{
+                {(count + shaders::kMigrateWorkgroupSize - 1) / shaders::kMigrateWorkgroupSize, 1, 1}, count};
+            std::memcpy(dispatch + (2 * k + std::size_t(direction)) * move_dispatch_stride(), &counts, sizeof(counts));
+        }
+    }
+
+    // Gathers from every chunk (when `gather`), then, after a barrier, scatters into every chunk.
+    std::unique_ptr<vk::Sequence> record_moves(const VulkanBatch& batch, bool gather) {
+        const TileLayout& layout = batch.layout();
+        auto sequence = std::make_unique<vk::Sequence>(context_);
+        for (int direction = gather ? 0 : 1; direction < 2; ++direction) {
+            const vk::Pipeline& pipeline =
+                context_.pipeline(shaders::ga_migrate, {layout.tile_width, layout.genes, std::uint32_t(direction)});
+            for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
+                const TileChunk& chunk = batch.plan.chunks[k];
+                const std::uint64_t pairs = region_pairs(batch, k);
+                const std::uint64_t dispatch_offset = (2 * k + std::size_t(direction)) * move_dispatch_stride();
+                const vk::BufferRange bindings[] = {
+                    batch.genes_of(chunk),
+                    batch.slots_of(batch.costs, chunk),
+                    {&batch.migrants},
+                    {&batch.moves, (batch.moves_offset[k] + std::uint64_t(direction) * pairs) * 8, pairs * 8},
+                    {&batch.move_dispatch, dispatch_offset, sizeof(shaders::GaMigrateDispatch)}};
+                sequence->dispatch_indirect(pipeline, bindings, nullptr, batch.move_dispatch, dispatch_offset);
+            }
+            sequence->barrier();
         }
         return sequence;
     }
