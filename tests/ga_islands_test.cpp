@@ -103,3 +103,36 @@ TEST(GaIslands, RefusesImpossibleSettings) {
 }
 
 }  // namespace
+
+namespace {
+
+// Two processes holding islands 0-1 and 2-3 of a ring of 4: each side plans its half of the links, and together
+// they make exactly the single-process plan.
+TEST(GaIslands, SplitAcrossProcessesTheSidesOfEveryLinkMatch) {
+    Islands all(4);
+    IslandConfig config;
+    config.islands = 4;
+    config.migrants = 2;
+    for (Topology topology : {Topology::ring, Topology::fully_connected}) {
+        config.topology = topology;
+        const auto single = pe::ga::plan_migrations(config, all.views, 3, 30);
+        const auto first = pe::ga::plan_island_step(config, std::span(all.views).first(2), 0, 4, 3, 30);
+        const auto second = pe::ga::plan_island_step(config, std::span(all.views).last(2), 2, 4, 3, 30);
+        std::size_t crossing = 0;
+        for (const auto* side : {&first, &second}) {
+            const auto* other = side == &first ? &second : &first;
+            // Every arrival here is announced as outgoing there, and vice versa.
+            for (const auto& arrival : side->arrivals) {
+                EXPECT_NE(std::find(other->outgoing.begin(), other->outgoing.end(),
+                                    std::make_pair(arrival.from_island, arrival.to_island)),
+                          other->outgoing.end());
+                EXPECT_EQ(arrival.chromosomes.size(), 2u);
+            }
+            EXPECT_EQ(side->arrivals.size(), other->outgoing.size());
+            crossing += side->arrivals.size() * 2;
+        }
+        EXPECT_EQ(first.local.size() + second.local.size() + crossing, single.size()) << pe::ga::to_string(topology);
+    }
+}
+
+}  // namespace

@@ -53,43 +53,76 @@ void IslandConfig::validate(std::uint32_t population) const {
     }
 }
 
-std::vector<Migration> plan_migrations(const IslandConfig& config, std::span<const IslandView> islands,
-                                       std::uint64_t seed, std::uint32_t generation) {
-    std::vector<Migration> migrations;
-    const auto count = std::uint32_t(islands.size());
-    if (config.neighbours() == 0 || count < 2) return migrations;
+namespace {
+
+// The islands that send to `receiver`, nearest first: the ring's predecessor, or every other island.
+std::vector<std::uint32_t> senders_of(const IslandConfig& config, std::uint32_t receiver, std::uint32_t total) {
+    std::vector<std::uint32_t> senders;
+    if (config.topology == Topology::ring) senders.push_back((receiver + total - 1) % total);
+    else
+        for (std::uint32_t i = 1; i < total; ++i) senders.push_back((receiver + total - i) % total);
+    return senders;
+}
+
+// Positions in the receiver's best-first order where `arriving` migrants land.
+std::vector<std::uint32_t> landing_places(const IslandConfig& config, const IslandView& to, std::uint32_t arriving,
+                                          std::uint64_t seed, std::uint32_t generation) {
+    const auto n = std::uint32_t(to.best_first.size());
+    std::vector<std::uint32_t> places(arriving);
+    if (config.replacement == Replacement::worst) {
+        std::iota(places.begin(), places.end(), n - arriving);
+        return places;
+    }
+    // Distinct positions past the receiver's best k, which it is sending away at the same step.
+    std::vector<std::uint32_t> candidates(n - config.migrants);
+    std::iota(candidates.begin(), candidates.end(), config.migrants);
+    HostStream random(seed, 1, to.population, kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
+    for (std::uint32_t i = 0; i < arriving; ++i) {
+        std::swap(candidates[i], candidates[i + random.below(std::uint32_t(candidates.size()) - i)]);
+        places[i] = candidates[i];
+    }
+    return places;
+}
+
+}  // namespace
+
+IslandStep plan_island_step(const IslandConfig& config, std::span<const IslandView> islands, std::uint32_t first_island,
+                            std::uint32_t total_islands, std::uint64_t seed, std::uint32_t generation) {
+    IslandStep step;
+    if (config.neighbours() == 0 || total_islands < 2) return step;
     const std::uint32_t k = config.migrants;
-    for (std::uint32_t receiver = 0; receiver < count; ++receiver) {
-        const IslandView& to = islands[receiver];
-        const auto n = std::uint32_t(to.best_first.size());
-        // The senders, nearest first: the ring's predecessor, or every other island.
-        std::vector<std::uint32_t> senders;
-        if (config.topology == Topology::ring) senders.push_back((receiver + count - 1) % count);
-        else
-            for (std::uint32_t i = 1; i < count; ++i) senders.push_back((receiver + count - i) % count);
-        const std::uint32_t arriving = k * std::uint32_t(senders.size());
-        // Where the migrants land: positions in the receiver's best-first order.
-        std::vector<std::uint32_t> places(arriving);
-        if (config.replacement == Replacement::worst) {
-            std::iota(places.begin(), places.end(), n - arriving);
-        } else {
-            // Distinct positions past the receiver's best k, which it is sending away at the same step.
-            std::vector<std::uint32_t> candidates(n - k);
-            std::iota(candidates.begin(), candidates.end(), k);
-            HostStream random(seed, 1, to.population, kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
-            for (std::uint32_t i = 0; i < arriving; ++i) {
-                std::swap(candidates[i], candidates[i + random.below(std::uint32_t(candidates.size()) - i)]);
-                places[i] = candidates[i];
-            }
-        }
+    const auto local = [&](std::uint32_t island) { return island >= first_island && island - first_island < islands.size(); };
+    for (std::uint32_t i = 0; i < islands.size(); ++i) {
+        const std::uint32_t receiver = first_island + i;
+        const IslandView& to = islands[i];
+        const std::vector<std::uint32_t> senders = senders_of(config, receiver, total_islands);
+        const std::vector<std::uint32_t> places = landing_places(config, to, k * std::uint32_t(senders.size()), seed, generation);
         for (std::uint32_t s = 0; s < senders.size(); ++s) {
-            const IslandView& from = islands[senders[s]];
-            for (std::uint32_t j = 0; j < k; ++j) {
-                migrations.push_back({from.population, from.best_first[j], to.population, to.best_first[places[s * k + j]]});
+            if (local(senders[s])) {
+                const IslandView& from = islands[senders[s] - first_island];
+                for (std::uint32_t j = 0; j < k; ++j) {
+                    step.local.push_back({from.population, from.best_first[j], to.population, to.best_first[places[s * k + j]]});
+                }
+                continue;
             }
+            IslandStep::Arrival arrival{senders[s], receiver, to.population, {}};
+            for (std::uint32_t j = 0; j < k; ++j) arrival.chromosomes.push_back(to.best_first[places[s * k + j]]);
+            step.arrivals.push_back(std::move(arrival));
         }
     }
-    return migrations;
+    // A local island's links to receivers elsewhere: the receivers that count it among their senders.
+    for (std::uint32_t receiver = 0; receiver < total_islands; ++receiver) {
+        if (local(receiver)) continue;
+        for (std::uint32_t sender : senders_of(config, receiver, total_islands)) {
+            if (local(sender)) step.outgoing.push_back({sender, receiver});
+        }
+    }
+    return step;
+}
+
+std::vector<Migration> plan_migrations(const IslandConfig& config, std::span<const IslandView> islands,
+                                       std::uint64_t seed, std::uint32_t generation) {
+    return plan_island_step(config, islands, 0, std::uint32_t(islands.size()), seed, generation).local;
 }
 
 }  // namespace pe::ga

@@ -37,9 +37,26 @@ struct IslandView {
     std::span<const std::uint32_t> best_first;
 };
 
-// The migrations of one group of islands at one migration step: island i's best k go to each neighbour, where
-// they replace the receiver's worst (or random chromosomes other than its best k). Deterministic in (seed,
-// generation, population).
+// One migration step of one problem's islands as this process sees it. Island i's best k go to each
+// neighbour, where they replace the receiver's worst (or random chromosomes other than its best k).
+// Deterministic in (seed, generation, population), so every process plans its side of every link alike.
+struct IslandStep {
+    std::vector<Migration> local;                                   // links within this process
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> outgoing;  // (local sender, remote receiver): global islands
+    struct Arrival {
+        std::uint32_t from_island;                                  // remote sender, global
+        std::uint32_t to_island;                                    // local receiver, global
+        std::uint32_t population;                                   // the receiver's population
+        std::vector<std::uint32_t> chromosomes;                     // where its k migrants land
+    };
+    std::vector<Arrival> arrivals;
+};
+
+// `islands` are this process's islands of the problem, global indices first_island.. of total_islands.
+IslandStep plan_island_step(const IslandConfig& config, std::span<const IslandView> islands, std::uint32_t first_island,
+                            std::uint32_t total_islands, std::uint64_t seed, std::uint32_t generation);
+
+// The single-process case: every link is local.
 std::vector<Migration> plan_migrations(const IslandConfig& config, std::span<const IslandView> islands,
                                        std::uint64_t seed, std::uint32_t generation);
 
