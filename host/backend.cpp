@@ -16,8 +16,8 @@ BackendChoice parse_backend_choice(const std::string& name) {
     throw InputError("unknown backend '" + name + "' (expected cpu, vulkan or auto)");
 }
 
-Batch::Batch(const BatchShape& shape, Targets targets)
-    : shape_(shape), layout_(TileLayout::of(shape)), targets_(std::move(targets)) {
+Batch::Batch(const BatchShape& shape, Targets targets, std::uint32_t tile_width)
+    : shape_(shape), layout_(TileLayout::of(shape, tile_width)), targets_(std::move(targets)) {
     targets_.validate();
     if (targets_.genes != shape.genes) {
         throw InputError("batch: targets describe " + std::to_string(targets_.genes) + " genes, the batch has " +
@@ -132,8 +132,8 @@ void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std
     check_distinct_destinations(std::move(destinations), "write_chromosomes");
 }
 
-std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets) {
-    TileLayout layout = TileLayout::of(shape);
+std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets, std::uint32_t tile_width) {
+    TileLayout layout = TileLayout::of(shape, tile_width);
     return (layout.gene_floats() + layout.slots() + targets.rows.size() + targets.row_of_population.size()) * 4;
 }
 

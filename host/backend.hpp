@@ -64,7 +64,7 @@ struct Migration {
 // A batch's populations as they live in one backend.
 class Batch {
 public:
-    Batch(const BatchShape& shape, Targets targets);
+    Batch(const BatchShape& shape, Targets targets, std::uint32_t tile_width);
     virtual ~Batch() = default;
     const BatchShape& shape() const { return shape_; }
     const TileLayout& layout() const { return layout_; }
@@ -131,7 +131,7 @@ void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std
                                std::span<const float> genes, std::span<const float> costs);
 
 // Bytes of backend memory a batch takes: genes, one cost per slot, targets.
-std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets);
+std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets, std::uint32_t tile_width = 0);
 
 struct BackendOptions {
     BackendChoice choice = BackendChoice::automatic;

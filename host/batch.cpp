@@ -16,7 +16,9 @@ CostKind parse_cost_kind(const std::string& name) {
 std::string to_string(CostKind kind) { return kind == CostKind::mean_absolute ? "mae" : "rmse"; }
 
 void Targets::validate() const {
-    if (transforms == 0) throw InputError("targets: the number of transforms per frame must be at least 1");
+    if (transforms == 0 || transforms > 64) {
+        throw InputError("targets: the number of transforms per frame must be in [1, 64], got " + std::to_string(transforms));
+    }
     if (genes == 0) throw InputError("targets: genes per chromosome must be at least 1 (G = 0 given)");
     if (genes % transforms != 0) {
         throw InputError("targets: genes per chromosome (" + std::to_string(genes) +
@@ -44,23 +46,22 @@ std::string BatchShape::to_string() const {
     return std::to_string(populations) + " x " + std::to_string(chromosomes) + " x " + std::to_string(genes);
 }
 
-TileLayout TileLayout::of(const BatchShape& shape) {
+TileLayout TileLayout::of(const BatchShape& shape, std::uint32_t tile_width) {
     shape.validate();
     TileLayout layout;
     // 64 lanes fill a GPU's workgroup; small populations get narrower tiles so padding stays under half.
-    layout.tile_width = std::clamp<std::uint32_t>(std::bit_ceil(shape.chromosomes), 8u, 64u);
+    layout.tile_width = tile_width ? tile_width : std::clamp<std::uint32_t>(std::bit_ceil(shape.chromosomes), 8u, 64u);
     layout.tiles_per_population = (shape.chromosomes + layout.tile_width - 1) / layout.tile_width;
     layout.tile_count = std::uint64_t(shape.populations) * layout.tiles_per_population;
     layout.genes = shape.genes;
     return layout;
 }
 
-std::vector<float> to_tile_order(const BatchShape& shape, std::span<const float> chromosome_major) {
+std::vector<float> to_tile_order(const BatchShape& shape, const TileLayout& layout, std::span<const float> chromosome_major) {
     if (chromosome_major.size() != shape.chromosome_count() * shape.genes) {
         throw InputError("genes: " + std::to_string(chromosome_major.size()) + " values given for a batch of " +
                          shape.to_string());
     }
-    TileLayout layout = TileLayout::of(shape);
     std::vector<float> tiled(layout.gene_floats(), 0.0f);
     std::uint64_t source = 0;
     for (std::uint32_t p = 0; p < shape.populations; ++p)
@@ -69,8 +70,7 @@ std::vector<float> to_tile_order(const BatchShape& shape, std::span<const float>
     return tiled;
 }
 
-std::vector<float> from_tile_order(const BatchShape& shape, std::span<const float> tiled) {
-    TileLayout layout = TileLayout::of(shape);
+std::vector<float> from_tile_order(const BatchShape& shape, const TileLayout& layout, std::span<const float> tiled) {
     std::vector<float> out(shape.chromosome_count() * shape.genes);
     std::uint64_t target = 0;
     for (std::uint32_t p = 0; p < shape.populations; ++p)
@@ -79,8 +79,8 @@ std::vector<float> from_tile_order(const BatchShape& shape, std::span<const floa
     return out;
 }
 
-void slots_to_chromosome_major(const BatchShape& shape, std::span<const float> slots, std::span<float> out) {
-    TileLayout layout = TileLayout::of(shape);
+void slots_to_chromosome_major(const BatchShape& shape, const TileLayout& layout, std::span<const float> slots,
+                               std::span<float> out) {
     std::uint64_t target = 0;
     for (std::uint32_t p = 0; p < shape.populations; ++p)
         for (std::uint32_t c = 0; c < shape.chromosomes; ++c) out[target++] = slots[layout.slot(p, c)];

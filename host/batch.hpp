@@ -48,7 +48,9 @@ struct TileLayout {
     std::uint64_t tile_count = 0;
     std::uint32_t genes = 0;
 
-    static TileLayout of(const BatchShape& shape);
+    // tile_width 0: the GPU width, 8 to 64 lanes by population size; 1: chromosome-major, each chromosome's
+    // genes contiguous (the CPU backend's, whose children read random parents gene after gene).
+    static TileLayout of(const BatchShape& shape, std::uint32_t tile_width = 0);
     std::uint64_t slots() const { return tile_count * tile_width; }
     std::uint64_t gene_floats() const { return slots() * genes; }
     std::uint64_t tile_floats() const { return std::uint64_t(tile_width) * genes; }
@@ -63,9 +65,10 @@ struct TileLayout {
 };
 
 // Converts chromosome-major genes ([population][chromosome][gene]) to tile order and back; padding lanes are 0.
-std::vector<float> to_tile_order(const BatchShape& shape, std::span<const float> chromosome_major);
-std::vector<float> from_tile_order(const BatchShape& shape, std::span<const float> tiled);
+std::vector<float> to_tile_order(const BatchShape& shape, const TileLayout& layout, std::span<const float> chromosome_major);
+std::vector<float> from_tile_order(const BatchShape& shape, const TileLayout& layout, std::span<const float> tiled);
 // Per-chromosome values (costs) from tile order to [population][chromosome].
-void slots_to_chromosome_major(const BatchShape& shape, std::span<const float> slots, std::span<float> out);
+void slots_to_chromosome_major(const BatchShape& shape, const TileLayout& layout, std::span<const float> slots,
+                               std::span<float> out);
 
 }  // namespace pe

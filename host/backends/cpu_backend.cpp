@@ -19,9 +19,13 @@ std::uint64_t available_memory_bytes() {
     return pages > 0 && page_size > 0 ? std::uint64_t(pages) * std::uint64_t(page_size) : 0;
 }
 
+// Chromosome-major: a child reads its parents gene after gene from random places, so each chromosome's genes
+// must be contiguous to cost a handful of cache lines rather than one line per gene.
+constexpr std::uint32_t kCpuTileWidth = 1;
+
 class CpuBatch final : public Batch {
 public:
-    CpuBatch(const BatchShape& shape, Targets targets) : Batch(shape, std::move(targets)) {
+    CpuBatch(const BatchShape& shape, Targets targets) : Batch(shape, std::move(targets), kCpuTileWidth) {
         genes.assign(layout().gene_floats(), 0.0f);
         costs.assign(layout().slots(), 0.0f);
     }
@@ -39,8 +43,10 @@ public:
           kind_(static_cast<uint>(targets.cost)),
           pose_(row_, row_ + transforms_) {}
 
+    // Genes arrive in order, g = 0, 1, ...: the transform cycles without a division per gene.
     void add(uint g, float gene) {
-        float& learnt = pose_[g % transforms_];
+        float& learnt = pose_[transform_];
+        transform_ = transform_ + 1 == transforms_ ? 0 : transform_ + 1;
         learnt += gene;
         sum_ += kernel::cost_term(kind_, learnt, row_[transforms_ + g]);
     }
@@ -51,6 +57,7 @@ private:
     uint transforms_;
     uint kind_;
     std::vector<float> pose_;
+    uint transform_ = 0;
     float sum_ = 0.0f;
 };
 
@@ -69,33 +76,36 @@ uint mutation_skip(const std::uint32_t* thresholds, uint genes, uint word) {
     return low;
 }
 
+// Costs up to kLanes consecutive chromosomes of one population at once, lane by lane for each gene, so the
+// compiler vectorises across chromosomes while each chromosome's sum keeps the shaders' order.
+constexpr std::uint32_t kLanes = 8;
+
 template <uint kCost>
-void evaluate_tile(CpuBatch& batch, std::uint64_t tile, std::vector<float>& pose, std::vector<float>& sum) {
+void evaluate_block(CpuBatch& batch, std::uint32_t population, std::uint32_t first, uint lanes) {
     const TileLayout& layout = batch.layout();
     const Targets& targets = batch.targets();
-    const uint width = layout.tile_width;
     const uint transforms = targets.transforms;
     const uint genes = layout.genes;
-    const std::uint32_t population = static_cast<std::uint32_t>(tile / layout.tiles_per_population);
     const float* row = targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride();
-    const float* tile_genes = batch.genes.data() + tile * layout.tile_floats();
+    const float* block = batch.genes.data() + layout.gene(population, first, 0);
 
+    float pose[kLanes * 64];   // transforms x lanes; Targets::validate allows up to 64 transforms here
+    float sum[kLanes] = {};
     for (uint t = 0; t < transforms; ++t)
-        for (uint lane = 0; lane < width; ++lane) pose[t * width + lane] = row[t];
-    std::fill(sum.begin(), sum.begin() + width, 0.0f);
+        for (uint lane = 0; lane < kLanes; ++lane) pose[t * kLanes + lane] = row[t];
     for (uint g = 0; g < genes; g += transforms) {
         for (uint t = 0; t < transforms; ++t) {
             const float original = row[transforms + g + t];
-            const float* gene = tile_genes + kernel::gene_index(0, 0, g + t, genes, width);
-            float* learnt = pose.data() + t * width;
-            for (uint lane = 0; lane < width; ++lane) {
-                learnt[lane] += gene[lane];
+            float* learnt = pose + t * kLanes;
+            for (uint lane = 0; lane < kLanes; ++lane) {
+                learnt[lane] += block[std::size_t(lane < lanes ? lane : 0) * genes + g + t];
                 sum[lane] += kernel::cost_term(kCost, learnt[lane], original);
             }
         }
     }
-    float* out = batch.costs.data() + kernel::chromosome_index(uint(tile), 0, width);
-    for (uint lane = 0; lane < width; ++lane) out[lane] = kernel::cost_finish(kCost, sum[lane], genes);
+    for (uint lane = 0; lane < lanes; ++lane) {
+        batch.costs[layout.slot(population, first + lane)] = kernel::cost_finish(kCost, sum[lane], genes);
+    }
 }
 
 class CpuBackend final : public Backend {
@@ -112,7 +122,7 @@ public:
 
     std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) override {
         shape.validate();
-        const std::uint64_t needed = batch_bytes(shape, targets);
+        const std::uint64_t needed = batch_bytes(shape, targets, kCpuTileWidth);
         const std::uint64_t available = available_memory_bytes();
         if (available && needed > available) {
             throw ResourceError("cpu backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
@@ -122,26 +132,30 @@ public:
     }
 
     void write_genes(Batch& batch, std::span<const float> genes) override {
-        as_cpu(batch).genes = to_tile_order(batch.shape(), genes);
+        as_cpu(batch).genes = to_tile_order(batch.shape(), batch.layout(), genes);
     }
 
     std::vector<float> read_genes(const Batch& batch) override {
-        return from_tile_order(batch.shape(), static_cast<const CpuBatch&>(batch).genes);
+        return from_tile_order(batch.shape(), batch.layout(), static_cast<const CpuBatch&>(batch).genes);
     }
 
     void evaluate(Batch& batch, std::span<float> costs) override {
         CpuBatch& cpu = as_cpu(batch);
         batch.check_cost_span(costs);
         const bool rmse = batch.targets().cost == CostKind::root_mean_square;
-        pool_.parallel_for(batch.layout().tile_count, [&](std::uint64_t begin, std::uint64_t end) {
-            std::vector<float> pose(std::size_t(batch.targets().transforms) * batch.layout().tile_width);
-            std::vector<float> sum(batch.layout().tile_width);
-            for (std::uint64_t tile = begin; tile < end; ++tile) {
-                if (rmse) evaluate_tile<kernel::COST_ROOT_MEAN_SQUARE>(cpu, tile, pose, sum);
-                else evaluate_tile<kernel::COST_MEAN_ABSOLUTE>(cpu, tile, pose, sum);
+        const std::uint32_t n = batch.shape().chromosomes;
+        const std::uint32_t blocks_per_population = (n + kLanes - 1) / kLanes;
+        pool_.parallel_for(std::uint64_t(batch.shape().populations) * blocks_per_population,
+                           [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t b = begin; b < end; ++b) {
+                const auto population = std::uint32_t(b / blocks_per_population);
+                const auto first = std::uint32_t(b % blocks_per_population) * kLanes;
+                const uint lanes = std::min(kLanes, n - first);
+                if (rmse) evaluate_block<kernel::COST_ROOT_MEAN_SQUARE>(cpu, population, first, lanes);
+                else evaluate_block<kernel::COST_MEAN_ABSOLUTE>(cpu, population, first, lanes);
             }
         });
-        slots_to_chromosome_major(batch.shape(), cpu.costs, costs);
+        slots_to_chromosome_major(batch.shape(), batch.layout(), cpu.costs, costs);
     }
 
     void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
@@ -154,7 +168,7 @@ public:
         check_ga_parameters(batch, as_cpu(batch).ga);
         const std::uint32_t n = batch.shape().chromosomes;
         initial_population(as_cpu(batch), [&](std::uint32_t, std::uint32_t c) { return round * n + c; }, false);
-        slots_to_chromosome_major(batch.shape(), as_cpu(batch).costs, costs);
+        slots_to_chromosome_major(batch.shape(), batch.layout(), as_cpu(batch).costs, costs);
     }
 
     void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen, std::span<float> costs) override {
@@ -164,7 +178,7 @@ public:
         const std::uint32_t n = batch.shape().chromosomes;
         initial_population(as_cpu(batch), [&](std::uint32_t p, std::uint32_t c) { return chosen[std::size_t(p) * n + c]; },
                            true);
-        slots_to_chromosome_major(batch.shape(), as_cpu(batch).costs, costs);
+        slots_to_chromosome_major(batch.shape(), batch.layout(), as_cpu(batch).costs, costs);
     }
 
     void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
@@ -282,10 +296,15 @@ private:
         mutation = kernel::stream_advance(mutation);
 
         RunningCost cost(batch.targets(), child.population);
+        // Consecutive genes of one chromosome lie tile_width floats apart.
+        const std::size_t stride = layout.tile_width;
+        const float* father_genes = batch.genes.data() + layout.gene(child.population, father, 0);
+        const float* mother_genes = batch.genes.data() + layout.gene(child.population, mother, 0);
+        float* child_genes = batch.genes.data() + layout.gene(child.population, child.chromosome, 0);
         uint mask = 0;
         for (uint i = 0; i < genes; ++i) {
-            const float from_father = batch.genes[layout.gene(child.population, father, i)];
-            const float from_mother = batch.genes[layout.gene(child.population, mother, i)];
+            const float from_father = father_genes[i * stride];
+            const float from_mother = mother_genes[i * stride];
             float gene;
             if (setting.mating == kernel::MATING_TWO_POINT) {
                 gene = kernel::crossover_takes_other(i, first_cut, second_cut) ? from_mother : from_father;
@@ -309,7 +328,7 @@ private:
                 next_mutation = i + 1u + mutation_skip(thresholds, genes, kernel::stream_word(mutation));
                 mutation = kernel::stream_advance(mutation);
             }
-            batch.genes[layout.gene(child.population, child.chromosome, i)] = gene;
+            child_genes[i * stride] = gene;
             cost.add(i, gene);
         }
         const float result = cost.finish(genes);

@@ -19,7 +19,7 @@ namespace {
 class VulkanBatch final : public Batch {
 public:
     VulkanBatch(vk::Context& context, const BatchShape& shape, Targets targets_in)
-        : Batch(shape, std::move(targets_in)) {
+        : Batch(shape, std::move(targets_in), 0) {
         const vk::DeviceInfo& info = context.device_info();
         plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()},
                           {info.max_storage_buffer_range, info.max_allocation_bytes,
@@ -94,7 +94,7 @@ public:
 
     std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) override {
         shape.validate();
-        const std::uint64_t needed = batch_bytes(shape, targets);
+        const std::uint64_t needed = batch_bytes(shape, targets, 0);
         const std::uint64_t limit = context_.device_info().device_local_bytes;
         if (needed > limit) {
             throw ResourceError("vulkan backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
@@ -106,7 +106,7 @@ public:
 
     void write_genes(Batch& batch, std::span<const float> genes) override {
         VulkanBatch& vb = as_vulkan(batch);
-        std::vector<float> tiled = to_tile_order(batch.shape(), genes);
+        std::vector<float> tiled = to_tile_order(batch.shape(), batch.layout(), genes);
         std::uint64_t first_tile = 0;
         for (std::size_t s = 0; s < vb.gene_segments.size(); ++s) {
             context_.upload(vb.gene_segments[s], 0, tiled.data() + first_tile * batch.layout().tile_floats(),
@@ -124,7 +124,7 @@ public:
                               vb.gene_segments[s].size());
             first_tile += vb.plan.segment_tiles[s];
         }
-        return from_tile_order(batch.shape(), tiled);
+        return from_tile_order(batch.shape(), batch.layout(), tiled);
     }
 
     void evaluate(Batch& batch, std::span<float> costs) override {
@@ -132,7 +132,7 @@ public:
         batch.check_cost_span(costs);
         if (!vb.evaluate_sequence) vb.evaluate_sequence = record_evaluate(vb);
         vb.evaluate_sequence->run();
-        slots_to_chromosome_major(batch.shape(),
+        slots_to_chromosome_major(batch.shape(), batch.layout(),
                                   {static_cast<const float*>(vb.costs.mapped()), batch.layout().slots()}, costs);
     }
 
@@ -170,7 +170,7 @@ public:
         auto& sequence = vb.score_sequences[round];
         if (!sequence) sequence = record_initial(vb, round, false);
         sequence->run();
-        slots_to_chromosome_major(batch.shape(), mapped_costs(vb), costs);
+        slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
     }
 
     void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen, std::span<float> costs) override {
@@ -183,7 +183,7 @@ public:
             for (std::uint32_t c = 0; c < n; ++c) slots[batch.layout().slot(p, c)] = chosen[std::size_t(p) * n + c];
         if (!vb.write_sequence) vb.write_sequence = record_initial(vb, 0, true);
         vb.write_sequence->run();
-        slots_to_chromosome_major(batch.shape(), mapped_costs(vb), costs);
+        slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
     }
 
     void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
