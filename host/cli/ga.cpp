@@ -1,5 +1,6 @@
 // `popengine ga`: the paper's GA controller on a reference motion, every pairing x mating setting and trial in
 // one batch; prints the paper's table layout and writes the full results as JSON.
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
@@ -34,12 +35,28 @@ std::vector<Flag> ga_flags() {
     };
 }
 
+// Only popengine ga has them: the main job (learn) runs its GA in one go.
+std::vector<Flag> checkpoint_flags() {
+    using Kind = Flag::Kind;
+    return {
+        {"checkpoint", Kind::text, "", "write the run's state to this file every --checkpoint-every generations and at the end"},
+        {"checkpoint-every", Kind::integer, "10", "generations between checkpoints", 1, 1e7},
+        {"resume", Kind::text, "", "continue the run a checkpoint holds (same flags; --mi may be larger)"},
+    };
+}
+
+// The list's values, or an InputError naming the flag: the parsers' own messages do not know which flag it was.
 template <typename Value, typename Parse>
-std::vector<Value> parse_list(const std::string& text, const std::vector<Value>& all, Parse parse) {
+std::vector<Value> parse_list(const Flags& flags, const std::string& flag, const std::vector<Value>& all, Parse parse) {
+    const std::string& text = flags.text(flag);
     if (text == "all") return all;
     std::vector<Value> values;
-    for (const std::string& name : split_list(text)) values.push_back(parse(name));
-    if (values.empty()) throw InputError("an empty list was given");
+    try {
+        for (const std::string& name : split_list(text)) values.push_back(parse(name));
+    } catch (const InputError& error) {
+        throw InputError("popengine ga: --" + flag + ": " + error.what());
+    }
+    if (values.empty()) throw InputError("popengine ga: --" + flag + " lists no value");
     return values;
 }
 
@@ -51,19 +68,21 @@ ga::Config ga_config_from(const Flags& flags) {
     config.keep_fraction = flags.real("keep");
     config.oversample = std::uint32_t(flags.integer("oversample"));
     const auto pairings = parse_list<ga::Pairing>(
-        flags.text("pairing"),
+        flags, "pairing",
         {ga::Pairing::top_bottom, ga::Pairing::random, ga::Pairing::rank_weighted, ga::Pairing::cost_weighted,
          ga::Pairing::tournament},
         ga::parse_pairing);
     const auto matings = parse_list<ga::Mating>(
-        flags.text("mating"), {ga::Mating::two_point, ga::Mating::uniform, ga::Mating::blend}, ga::parse_mating);
+        flags, "mating", {ga::Mating::two_point, ga::Mating::uniform, ga::Mating::blend}, ga::parse_mating);
     config.settings.clear();
     for (ga::Pairing pairing : pairings)
         for (ga::Mating mating : matings) config.settings.push_back({pairing, mating});
     const std::string& blend = flags.text("blend-rate");
     if (blend != "per-gene") {
         const std::optional<float> b = motion::parse_float(blend);
-        if (!b || *b < 0.0f || *b > 1.0f) throw InputError("--blend-rate must be per-gene or a number in [0, 1], got '" + blend + "'");
+        if (!b || *b < 0.0f || *b > 1.0f) {
+            throw InputError("popengine ga: --blend-rate must be per-gene or a number in [0, 1], got '" + blend + "'");
+        }
         config.blend_rate = *b;
     }
     config.mutation_rate = flags.real("mutation-rate");
@@ -74,6 +93,16 @@ ga::Config ga_config_from(const Flags& flags) {
     config.layout = ga::parse_layout(flags.text("layout"));
     config.cost = parse_cost_kind(flags.text("cost"));
     config.seed = std::uint64_t(flags.integer("seed"));
+    // The limits that join two flags, which the table's per-flag ranges cannot say; validate() checks them again
+    // for library callers, in the config's words.
+    if (!(config.keep_fraction > 0.0 && config.keep_fraction < 1.0) || config.kept() < 2 || config.kept() >= config.population) {
+        throw InputError("popengine ga: --keep " + flags.text("keep") + " keeps " + std::to_string(config.kept()) + " of --population " +
+                         std::to_string(config.population) + " chromosomes; at least 2 parents and 1 child are needed");
+    }
+    if (config.tournament_size > config.kept()) {
+        throw InputError("popengine ga: --tournament-size " + flags.text("tournament-size") + " exceeds the " +
+                         std::to_string(config.kept()) + " chromosomes kept");
+    }
     config.validate();
     return config;
 }
@@ -82,7 +111,7 @@ std::vector<Flag> ga_config_flags() { return ga_flags(); }
 
 int run_ga(int argc, char** argv) {
     Flags flags("ga", "The paper's GA controller: learns the reference's transformations; every setting and trial in one batch.",
-                join_flags(ga_flags(), reference_flags(), backend_flags(),
+                join_flags(ga_flags(), checkpoint_flags(), reference_flags(), backend_flags(),
                            std::vector<Flag>{{"out", Flag::Kind::text, "ga.json",
                                               "results as JSON (written to a temporary name, then renamed)"}}));
     flags.parse(argc, argv, 2);
@@ -90,10 +119,48 @@ int run_ga(int argc, char** argv) {
         std::cout << flags.help();
         return 0;
     }
-    const ga::Config config = ga_config_from(flags);
+    ga::Config config = ga_config_from(flags);
+    // Every path is checked before any work, so a typo costs no run.
+    auto check_folder = [&](const std::string& flag) {
+        const std::filesystem::path folder = std::filesystem::absolute(flags.text(flag)).parent_path();
+        if (!std::filesystem::is_directory(folder)) {
+            throw InputError("popengine ga: --" + flag + " " + flags.text(flag) + ": the folder " + folder.string() +
+                             " does not exist");
+        }
+    };
+    check_folder("out");
+    if (flags.given("checkpoint")) check_folder("checkpoint");
+    if (flags.given("resume") && !std::filesystem::is_regular_file(flags.text("resume"))) {
+        throw InputError("popengine ga: --resume " + flags.text("resume") + ": no such file");
+    }
+    if (flags.given("checkpoint")) config.checkpoint_path = flags.text("checkpoint");
+    config.checkpoint_every = std::uint32_t(flags.integer("checkpoint-every"));
+    if (flags.given("resume")) config.resume_from = flags.text("resume");
+    config.validate();
     const LoadedReference loaded = load_reference(flags);
     auto backend = backend_from(flags);
-    const ga::Result result = ga::run(*backend, loaded.reference, config);
+    // A failure mid-run (a lost device) keeps what was computed in the last checkpoint: say how to continue when
+    // this run wrote it or resumed from it. main reports the error itself.
+    auto checkpoint_time = [&] {
+        std::error_code missing;
+        return std::filesystem::last_write_time(config.checkpoint_path, missing);
+    };
+    const auto checkpoint_before = checkpoint_time();
+    const ga::Result result = [&] {
+        try {
+            return ga::run(*backend, loaded.reference, config);
+        } catch (const InputError&) {
+            throw;
+        } catch (const std::exception&) {
+            const bool ours = checkpoint_time() != checkpoint_before || config.resume_from == config.checkpoint_path;
+            if (!config.checkpoint_path.empty() && std::filesystem::exists(config.checkpoint_path) && ours) {
+                std::cerr << "popengine ga: the run stopped; " << config.checkpoint_path
+                          << " holds its last checkpoint: continue with the same flags and --resume "
+                          << config.checkpoint_path << "\n";
+            }
+            throw;
+        }
+    }();
     print_ga_table(std::cout, config, result, backend->device_description());
     write_ga_json(flags.text("out"), config, result, loaded.source, backend->device_description());
     std::cout << "wrote " << flags.text("out") << "\n";

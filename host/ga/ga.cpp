@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 
 #include "errors.hpp"
+#include "ga/checkpoint.hpp"
 #include "thread_pool.hpp"
 
 namespace pe::ga {
@@ -20,14 +22,6 @@ std::uint32_t mating_code(Mating mating) {
     return kernel::MATING_BLEND;
 }
 
-// A population's host-side state: its costs and whether it still evolves.
-struct PopulationState {
-    std::vector<float> costs;
-    std::vector<std::uint32_t> order;   // chromosomes, best first
-    bool running = true;
-    PopulationResult result;
-};
-
 // Sorts best first; ties broken by slot so that both backends, and every run, order alike.
 void rank(PopulationState& state) {
     std::iota(state.order.begin(), state.order.end(), 0u);
@@ -40,7 +34,7 @@ void record_best(PopulationState& state, const Config& config) {
     const float best = state.costs[state.order[0]];
     state.result.best_cost = best;
     state.result.best_cost_curve.push_back(best);
-    if (best < config.acceptable_cost || state.result.generations >= config.max_generations) state.running = false;
+    state.running = still_running(state.result, config);
 }
 
 // The learnt motion of every trial from its populations' best chromosomes, and its mean absolute error: the
@@ -69,6 +63,59 @@ void learnt_motions(Backend& backend, const Batch& batch, const std::vector<Popu
         double error = 0;
         for (std::size_t i = 0; i < reference.values.size(); ++i) error += std::abs(motions[run].values[i] - reference.values[i]);
         errors[run] = float(error / double(reference.values.size()));
+    }
+}
+
+// The initial population: the best N of oversample x N candidates, which are generated, costed and dropped.
+std::vector<PopulationState> initial_population(Backend& backend, Batch& batch, const Config& config, Result& result) {
+    const BatchShape& shape = batch.shape();
+    const std::uint32_t n = shape.chromosomes;
+    std::vector<float> round_costs(shape.chromosome_count());
+    std::vector<std::vector<std::pair<float, std::uint32_t>>> candidates(shape.populations);
+    for (std::uint32_t round = 0; round < config.oversample; ++round) {
+        backend.score_initial_candidates(batch, round, round_costs);
+        for (std::uint32_t p = 0; p < shape.populations; ++p)
+            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back({round_costs[std::size_t(p) * n + c], round * n + c});
+    }
+    std::vector<std::uint32_t> chosen(shape.chromosome_count());
+    backend.threads().parallel_for(shape.populations, [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t p = begin; p < end; ++p) {
+            std::partial_sort(candidates[p].begin(), candidates[p].begin() + n, candidates[p].end());
+            for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = candidates[p][c].second;
+        }
+    });
+    candidates.clear();
+    std::vector<float> costs(shape.chromosome_count());
+    backend.write_initial_population(batch, chosen, costs);
+    result.evaluations += std::uint64_t(config.oversample + 1) * shape.chromosome_count();
+
+    std::vector<PopulationState> states(shape.populations);
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        states[p].costs.assign(costs.begin() + std::ptrdiff_t(p) * n, costs.begin() + std::ptrdiff_t(p + 1) * n);
+        states[p].order.resize(n);
+        rank(states[p]);
+        record_best(states[p], config);
+    }
+    return states;
+}
+
+// Refuses a checkpoint this run cannot continue, before anything is allocated.
+void check_resumable(const Checkpoint& checkpoint, const Config& config, std::uint64_t expected_fingerprint,
+                     const BatchShape& shape, std::uint32_t runs) {
+    if (checkpoint.fingerprint != expected_fingerprint) {
+        throw InputError("ga: the checkpoint " + config.resume_from +
+                         " comes from another configuration or reference motion: only --mi may differ from the run "
+                         "that wrote it");
+    }
+    if (checkpoint.shape.populations != shape.populations || checkpoint.shape.chromosomes != shape.chromosomes ||
+        checkpoint.shape.genes != shape.genes || checkpoint.motion_error_curves.size() != runs) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " holds a batch of " +
+                         checkpoint.shape.to_string() + ", this run needs " + shape.to_string());
+    }
+    if (checkpoint.generation > config.max_generations) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " is at generation " +
+                         std::to_string(checkpoint.generation) + ", beyond the maximum generations MI " +
+                         std::to_string(config.max_generations));
     }
 }
 
@@ -120,6 +167,13 @@ void Config::validate() const {
     }
     if (!(acceptable_cost >= 0.0)) throw InputError("ga: the acceptable cost AC must be >= 0");
     if (max_generations < 1) throw InputError("ga: the maximum generations MI must be at least 1");
+    if (!checkpoint_path.empty()) {
+        if (checkpoint_every < 1) throw InputError("ga: checkpoints must be written at least every 1 generation");
+        const std::filesystem::path folder = std::filesystem::absolute(checkpoint_path).parent_path();
+        if (!std::filesystem::is_directory(folder)) {
+            throw InputError("ga: the checkpoint's folder " + folder.string() + " does not exist");
+        }
+    }
 }
 
 Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs) {
@@ -180,6 +234,12 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     const std::uint32_t n = config.population;
     Targets targets = targets_for(reference, config.layout, config.cost, runs);
     const BatchShape shape{runs * clusters, n, targets.genes};
+    const std::uint64_t run_fingerprint = fingerprint(config, reference);
+    Checkpoint resumed;
+    if (!config.resume_from.empty()) {
+        resumed = read_checkpoint(config.resume_from);
+        check_resumable(resumed, config, run_fingerprint, shape, runs);
+    }
     auto batch = backend.create_batch(shape, std::move(targets));
 
     GaParameters parameters;
@@ -194,53 +254,48 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     Result result;
     result.backend = backend.name();
 
-    // The initial population: the best N of oversample x N candidates, which are generated, costed and dropped.
-    std::vector<float> round_costs(shape.chromosome_count());
-    std::vector<std::vector<std::pair<float, std::uint32_t>>> candidates(shape.populations);
-    for (std::uint32_t round = 0; round < config.oversample; ++round) {
-        backend.score_initial_candidates(*batch, round, round_costs);
-        for (std::uint32_t p = 0; p < shape.populations; ++p)
-            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back({round_costs[std::size_t(p) * n + c], round * n + c});
-    }
-    std::vector<std::uint32_t> chosen(shape.chromosome_count());
-    threads.parallel_for(shape.populations, [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t p = begin; p < end; ++p) {
-            std::partial_sort(candidates[p].begin(), candidates[p].begin() + n, candidates[p].end());
-            for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = candidates[p][c].second;
-        }
-    });
-    candidates.clear();
-    std::vector<float> costs(shape.chromosome_count());
-    backend.write_initial_population(*batch, chosen, costs);
-    result.evaluations += std::uint64_t(config.oversample + 1) * shape.chromosome_count();
-
-    std::vector<PopulationState> states(shape.populations);
-    for (std::uint32_t p = 0; p < shape.populations; ++p) {
-        states[p].costs.assign(costs.begin() + std::ptrdiff_t(p) * n, costs.begin() + std::ptrdiff_t(p + 1) * n);
-        states[p].order.resize(n);
-        rank(states[p]);
-        record_best(states[p], config);
+    std::vector<PopulationState> states;
+    std::vector<std::vector<float>> motion_error_curves(runs);
+    std::uint32_t first_generation = 1;
+    if (config.resume_from.empty()) {
+        states = initial_population(backend, *batch, config, result);
+    } else {
+        backend.write_genes(*batch, resumed.genes);
+        states = std::move(resumed.populations);
+        for (PopulationState& state : states) state.running = still_running(state.result, config);
+        motion_error_curves = std::move(resumed.motion_error_curves);
+        result.evaluations = resumed.evaluations;
+        result.bytes_to_backend = resumed.bytes_to_backend;
+        result.bytes_from_backend = resumed.bytes_from_backend;
+        first_generation = resumed.generation + 1;
+        resumed = Checkpoint{};
     }
     auto running_count = [&] {
         return std::uint32_t(std::count_if(states.begin(), states.end(), [](const auto& s) { return s.running; }));
     };
     std::vector<motion::Reference> motions;
     std::vector<float> motion_errors;
-    std::vector<std::vector<float>> motion_error_curves(runs);
     auto follow_motion = [&] {
         if (!config.follow_motion_error) return;
         learnt_motions(backend, *batch, states, reference, clusters, motions, motion_errors);
         for (std::uint32_t r = 0; r < runs; ++r) motion_error_curves[r].push_back(motion_errors[r]);
     };
-    follow_motion();
-    if (progress) progress(0, running_count());
+    auto save_checkpoint = [&](std::uint32_t generation) {
+        Checkpoint checkpoint{run_fingerprint, generation, shape, states, motion_error_curves, result.evaluations,
+                              result.bytes_to_backend, result.bytes_from_backend, backend.read_genes(*batch)};
+        write_checkpoint(config.checkpoint_path, checkpoint);
+    };
+    if (first_generation == 1) {
+        follow_motion();
+        if (progress) progress(0, running_count());
+    }
 
     const std::uint32_t kept = config.kept();
     const std::uint32_t children_per_population = config.children();
     std::vector<ChildRecord> children;
     std::vector<float> child_costs;
     std::vector<std::uint32_t> running;
-    for (std::uint32_t generation = 1; generation <= config.max_generations; ++generation) {
+    for (std::uint32_t generation = first_generation; generation <= config.max_generations; ++generation) {
         running.clear();
         for (std::uint32_t p = 0; p < shape.populations; ++p) {
             if (states[p].running) running.push_back(p);
@@ -281,7 +336,12 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
             }
         });
         follow_motion();
-        if (progress) progress(generation, running_count());
+        const std::uint32_t still = running_count();
+        if (progress) progress(generation, still);
+        const bool last = still == 0 || generation == config.max_generations;
+        if (!config.checkpoint_path.empty() && (generation % config.checkpoint_every == 0 || last)) {
+            save_checkpoint(generation);
+        }
     }
 
     // The learnt motions: without follow_motion_error, the run's one download of genes.

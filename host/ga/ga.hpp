@@ -46,6 +46,12 @@ struct Config {
     // After every generation, read each population's best chromosome back to follow the trials' motion error
     // (the paper's Figure 8). Off for batched experiments: it costs a download of G floats per population.
     bool follow_motion_error = false;
+    // Checkpoints (ga/checkpoint.hpp): with a path, the state is written after every checkpoint_every-th
+    // generation and after the last one; resume_from continues the run a checkpoint holds, which must come from
+    // the same config (max_generations may grow) and reference.
+    std::string checkpoint_path;
+    std::uint32_t checkpoint_every = 10;
+    std::string resume_from;
 
     std::uint32_t kept() const;             // Nk
     std::uint32_t children() const { return population - kept(); }

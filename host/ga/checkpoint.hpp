@@ -1,0 +1,57 @@
+// GA checkpoints: everything ga::run needs to continue after a generation as if it had never stopped. Every
+// random draw is keyed by (seed, population, generation), so a resumed run repeats the uninterrupted one bit for
+// bit on the same backend.
+//
+// File format (little-endian): the magic "PEGACKPT", a u32 version, a u32 of zero, the u64 payload length and
+// the FNV-1a 64 hash of the payload, then the payload. Files are written to a temporary name, fsynced and renamed.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "batch.hpp"
+#include "ga/ga.hpp"
+#include "motion/reference.hpp"
+
+namespace pe::ga {
+
+inline constexpr std::uint32_t kCheckpointVersion = 1;
+
+// A population's host-side state: its costs and whether it still evolves.
+struct PopulationState {
+    std::vector<float> costs;
+    std::vector<std::uint32_t> order;   // chromosomes, best first
+    // Not stored: it follows from the result and the config (still_running), so a finished run can be resumed
+    // with a larger MI.
+    bool running = true;
+    PopulationResult result;
+};
+
+// Whether a population with this result breeds another generation under `config`.
+bool still_running(const PopulationResult& result, const Config& config);
+
+struct Checkpoint {
+    std::uint64_t fingerprint = 0;      // of the config and reference that produced it (see fingerprint())
+    std::uint32_t generation = 0;       // the last generation bred
+    BatchShape shape;
+    std::vector<PopulationState> populations;
+    std::vector<std::vector<float>> motion_error_curves;   // per trial, Config::follow_motion_error
+    std::uint64_t evaluations = 0;
+    std::uint64_t bytes_to_backend = 0;
+    std::uint64_t bytes_from_backend = 0;
+    std::vector<float> genes;           // [population][chromosome][gene], as Backend::read_genes gives them
+};
+
+// A hash of everything that decides a run's course: every Config field but max_generations and the checkpoint
+// paths, and the reference motion.
+std::uint64_t fingerprint(const Config& config, const motion::Reference& reference);
+
+// Atomic: a temporary file in the same folder, fsynced, renamed over `path`. Throws InputError where the file
+// cannot be written.
+void write_checkpoint(const std::string& path, const Checkpoint& checkpoint);
+
+// Throws InputError naming the file and the problem: unreadable, not a checkpoint, another version, truncated,
+// corrupt (checksum) or inconsistent.
+Checkpoint read_checkpoint(const std::string& path);
+
+}  // namespace pe::ga
