@@ -34,6 +34,16 @@ std::string result_name(VkResult result) {
     }
 }
 
+// Test seam, for fault injection only: lavapipe cannot lose its device, so POPENGINE_INJECT_DEVICE_LOST_AFTER=N
+// lets the first N submissions of the process finish and makes every later one report VK_ERROR_DEVICE_LOST from
+// its fence wait, as a driver reports a lost device. The tests use it to show what a user sees on a lost device.
+bool device_lost_injected() {
+    const char* after = std::getenv("POPENGINE_INJECT_DEVICE_LOST_AFTER");
+    if (!after || !*after) return false;
+    static std::atomic<std::uint64_t> submissions{0};
+    return ++submissions > std::strtoull(after, nullptr, 10);
+}
+
 void check(VkResult result, const char* call) {
     if (result != VK_SUCCESS) throw Error(std::string("Vulkan: ") + call + " failed: " + result_name(result), result);
 }
@@ -458,6 +468,8 @@ void Context::submit_and_wait(VkCommandBuffer commands) {
     }
     check(waited, "vkWaitForFences");
     check(fn_.vkResetFences(device_, 1, &fence_), "vkResetFences");
+    // After the reset, so that the injected fault leaves every Vulkan object valid.
+    if (device_lost_injected()) check(VK_ERROR_DEVICE_LOST, "vkWaitForFences");
 }
 
 void Context::upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDeviceSize bytes) {
