@@ -1,0 +1,126 @@
+// Every numeric and choice flag of popengine ga and popengine ql given a bad value: exit code 2, a message that
+// names the flag, and nothing written (neither the results nor a checkpoint).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BadValue {
+    std::string command;    // ga or ql
+    std::string flag;       // without the leading --
+    std::string value;
+    std::string named;      // what the message must contain; empty: "--" + flag
+};
+
+std::ostream& operator<<(std::ostream& out, const BadValue& bad) {
+    return out << bad.command << " --" << bad.flag << " " << bad.value;
+}
+
+const std::vector<BadValue> kBadValues = {
+    {"ga", "population", "3", ""},
+    {"ga", "population", "many", ""},
+    {"ga", "keep", "1.5", ""},
+    {"ga", "keep", "0", ""},
+    {"ga", "keep", "0.001", ""},          // keeps 0 of 320
+    {"ga", "keep", "half", ""},
+    {"ga", "oversample", "0", ""},
+    {"ga", "oversample", "2.5", ""},
+    {"ga", "pairing", "sideways", ""},
+    {"ga", "pairing", ",", ""},
+    {"ga", "mating", "cloning", ""},
+    {"ga", "blend-rate", "1.5", ""},
+    {"ga", "blend-rate", "some", ""},
+    {"ga", "mutation-rate", "-0.1", ""},
+    {"ga", "mutation-rate", "1.5", ""},
+    {"ga", "mutation-rate", "nan", ""},
+    {"ga", "tournament-size", "0", ""},
+    {"ga", "tournament-size", "161", ""},  // more than the 160 kept
+    {"ga", "ac", "-1", ""},
+    {"ga", "ac", "inf", ""},
+    {"ga", "mi", "0", ""},
+    {"ga", "mi", "ten", ""},
+    {"ga", "trials", "0", ""},
+    {"ga", "layout", "spiral", ""},
+    {"ga", "cost", "mse", ""},
+    {"ga", "seed", "-1", ""},
+    {"ga", "seed", "1e3", ""},
+    {"ga", "checkpoint-every", "0", ""},
+    {"ga", "checkpoint", "/nonexistent/run.ckpt", ""},
+    {"ga", "resume", "/nonexistent/run.ckpt", ""},
+    {"ga", "frames", "0", ""},
+    {"ga", "cycle-start", "-1", ""},
+    {"ga", "cycle-end", "10", ""},          // before the default start, row 55
+    {"ga", "backend", "cuda", ""},
+    {"ga", "device", "-1", ""},
+    {"ql", "characters", "0", ""},
+    {"ql", "characters", "x", ""},
+    {"ql", "iterations", "0", ""},
+    {"ql", "steps", "0", ""},
+    {"ql", "alpha", "2", ""},
+    {"ql", "alpha", "0", "alpha"},          // (0, 1]: refused by ql::Config, whose message names alpha, not --alpha
+    {"ql", "gamma", "-0.5", ""},
+    {"ql", "gamma", "1", "gamma"},          // [0, 1): likewise
+    {"ql", "lambda", "1.01", ""},
+    {"ql", "epsilon-first", "2", ""},
+    {"ql", "epsilon-last", "-1", ""},
+    {"ql", "translation-actions", "1", ""},
+    {"ql", "rotation-actions", "1", ""},
+    {"ql", "seed", "-1", ""},
+    {"ql", "frames", "0", ""},
+    {"ql", "cycle-start", "x", ""},
+    {"ql", "backend", "cuda", ""},
+    {"ql", "device", "-1", ""},
+};
+
+class BadFlagValue : public testing::TestWithParam<BadValue> {
+protected:
+    void SetUp() override {
+        folder_ = fs::temp_directory_path() / ("popengine_cli_params_" + std::to_string(::getpid()));
+        fs::create_directories(folder_);
+    }
+    void TearDown() override { fs::remove_all(folder_); }
+    fs::path folder_;
+};
+
+TEST_P(BadFlagValue, ExitsTwoNamingTheFlagAndWritesNothing) {
+    const BadValue& bad = GetParam();
+    const fs::path err = fs::temp_directory_path() / ("popengine_cli_params_" + std::to_string(::getpid()) + ".err");
+    // ga writes a JSON file and a checkpoint, ql a folder: all inside folder_, which must stay empty.
+    const std::string outputs = bad.command == "ga"
+                                    ? " --out " + (folder_ / "ga.json").string() + " --checkpoint " + (folder_ / "ga.ckpt").string()
+                                    : " --out " + (folder_ / "ql").string();
+    // The bad value comes last: a flag given twice takes its last value.
+    const std::string command = std::string(POPENGINE_CLI) + " " + bad.command + " --backend cpu" + outputs + " --" +
+                                bad.flag + " '" + bad.value + "' >/dev/null 2>" + err.string();
+    const int status = std::system(command.c_str());
+    std::ifstream in(err);
+    const std::string message{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    fs::remove(err);
+    ASSERT_TRUE(WIFEXITED(status)) << command;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << command << "\n" << message;
+    EXPECT_NE(message.find(bad.named.empty() ? "--" + bad.flag : bad.named), std::string::npos) << message;
+    EXPECT_TRUE(fs::is_empty(folder_)) << "something was written in " << folder_;
+}
+
+std::string case_name(const testing::TestParamInfo<BadValue>& info) {
+    std::string name = info.param.command + "_" + info.param.flag + "_" + std::to_string(info.index);
+    for (char& c : name) {
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    }
+    return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(CliParams, BadFlagValue, testing::ValuesIn(kBadValues), case_name);
+
+}  // namespace
