@@ -72,6 +72,7 @@ configure_file(${BUNDLED_WALK_SOURCE}.in ${BUNDLED_WALK_SOURCE} COPYONLY)
 
 file(GLOB POPENGINE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/.*")
+list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/mpi/.*")   # optional: the MPI block below
 add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES} ${BUNDLED_WALK_SOURCE})
 set_target_properties(popengine_lib PROPERTIES OUTPUT_NAME popengine)
 target_include_directories(popengine_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${SPIRV_DIR})
@@ -82,6 +83,25 @@ target_link_libraries(popengine_lib PUBLIC Vulkan::Headers glm::glm Threads::Thr
 file(GLOB POPENGINE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(popengine ${POPENGINE_CLI_SOURCES})
 target_link_libraries(popengine PRIVATE popengine_lib)
+
+# Islands across machines (host/mpi, README "Islands across machines (MPI)"): optional. Without MPI, or with
+# -DPOPENGINE_MPI=OFF, nothing here is built and the single-process build is unchanged.
+# scripts/install-mpi-deps.sh installs OpenMPI from Debian's packages.
+option(POPENGINE_MPI "Build the MPI island exchange" ON)
+if(POPENGINE_MPI)
+  set(MPI_CXX_SKIP_MPICXX TRUE)   # the C API only: the deprecated MPI-2 C++ bindings are not used
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(POPENGINE_MPI AND MPI_CXX_FOUND)
+  file(GLOB POPENGINE_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/mpi/*.cpp)
+  add_library(popengine_mpi STATIC ${POPENGINE_MPI_SOURCES})
+  target_link_libraries(popengine_mpi PUBLIC popengine_lib MPI::MPI_CXX)
+  target_compile_definitions(popengine_mpi PUBLIC POPENGINE_HAVE_MPI=1)
+  target_link_libraries(popengine PRIVATE popengine_mpi)
+  message(STATUS "popengine: MPI island exchange on (${MPIEXEC_EXECUTABLE})")
+else()
+  message(STATUS "popengine: MPI island exchange off (scripts/install-mpi-deps.sh installs OpenMPI)")
+endif()
 
 if(POPENGINE_BUILD_TESTS)
   enable_testing()

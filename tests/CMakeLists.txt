@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER TEST_SOURCES EXCLUDE REGEX ".*/mpi_exchange_[a-z]+\\.cpp")   # the MPI block below
 add_executable(popengine_tests ${TEST_SOURCES})
 target_link_libraries(popengine_tests PRIVATE popengine_lib GTest::gtest)
 target_compile_definitions(popengine_tests PRIVATE POPENGINE_CLI="$<TARGET_FILE:popengine>")
@@ -13,3 +14,27 @@ add_dependencies(popengine_tests popengine)
 gtest_discover_tests(popengine_tests
   PROPERTIES ENVIRONMENT "POPENGINE_VALIDATION=1;LP_NUM_THREADS=0"
   DISCOVERY_TIMEOUT 60)
+
+# The MPI island exchange, only when CMake found MPI (top-level CMakeLists.txt): unit tests in one process, then
+# 2-rank jobs on loopback under mpirun. --allow-run-as-root and the OMPI_ variables: CI runs as root.
+if(TARGET popengine_mpi)
+  add_executable(popengine_mpi_tests mpi_exchange_test.cpp)
+  target_link_libraries(popengine_mpi_tests PRIVATE popengine_mpi GTest::gtest_main)
+  gtest_discover_tests(popengine_mpi_tests
+    PROPERTIES ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 60
+    DISCOVERY_TIMEOUT 60)
+  add_executable(popengine_mpi_exchange_check mpi_exchange_main.cpp)
+  target_link_libraries(popengine_mpi_exchange_check PRIVATE popengine_mpi)
+  set(MPI_TWO_RANKS ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe --allow-run-as-root
+      $<TARGET_FILE:popengine_mpi_exchange_check>)
+  add_test(NAME MpiExchange.TwoRanks COMMAND ${CMAKE_COMMAND} -DEXPECT=deterministic -P
+           ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_check.cmake -- ${MPI_TWO_RANKS} exchange)
+  add_test(NAME MpiExchange.DeadRankFailsWithinTimeout COMMAND ${CMAKE_COMMAND} -DEXPECT=failure
+           "-DREGEX=rank 0: no migrants from rank 1 after 2 s .generation 10.. a peer rank has died or is stuck"
+           -DMAX_SECONDS=20 -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_check.cmake -- ${MPI_TWO_RANKS} dead)
+  # Only the dead-rank job gets a short timeout: on a loaded machine healthy ranks may start seconds apart.
+  set_tests_properties(MpiExchange.TwoRanks PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 120)
+  set_tests_properties(MpiExchange.DeadRankFailsWithinTimeout PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;POPENGINE_MPI_TIMEOUT_S=2" TIMEOUT 60)
+endif()
