@@ -29,6 +29,7 @@ struct PopulationGaSettings {
     float blend_rate = -1.0f;            // b of Eq. 3; negative: b drawn uniformly in [0, 1) per gene
     float gene_range = 1.0f;             // m: initial and mutated genes are uniform in [-m, m)
     std::uint32_t mutation_table = 0;    // offset of its setting's thresholds in GaParameters::mutation_skips
+    std::uint32_t random_stream = 0;     // names its random numbers: unique across every process of a run
 };
 
 struct GaParameters {

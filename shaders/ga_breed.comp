@@ -19,7 +19,8 @@ layout(std430, binding = 2) readonly buffer Targets { float targets[]; };
 layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; };
 // Per child: slot, father's slot, mother's slot (all relative to the chunk), index of the child in its population.
 layout(std430, binding = 4) readonly buffer Children { uvec4 children[]; };
-// Per population: mating, blend rate bits (negative: drawn per gene), gene range bits, mutation table offset.
+// Per population two uvec4: mating, blend rate bits (negative: drawn per gene), gene range bits, mutation table
+// offset; then the population's random stream (its index across every process of an island model).
 layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
 layout(std430, binding = 6) readonly buffer MutationSkips { uint mutation_skips[]; };
@@ -59,7 +60,8 @@ void main() {
     if (index >= dispatch.child_count) return;
     uvec4 child = children[index];
     uint population = (push.first_tile + child.x / TILE_WIDTH) / push.tiles_per_population;
-    uvec4 setting = settings[population];
+    uvec4 setting = settings[2u * population];
+    uint random_stream = settings[2u * population + 1u].x;
     uint mating = setting.x;
     float blend_rate = uintBitsToFloat(setting.y);
     float range = uintBitsToFloat(setting.z);
@@ -68,7 +70,7 @@ void main() {
     uint mother = sibling ? child.y : child.z;
     uvec2 key = uvec2(push.key_low, push.key_high);
 
-    Stream pair = stream_begin(key, child.w >> 1u, population, stream_tag(dispatch.generation, PURPOSE_PAIR_DRAWS));
+    Stream pair = stream_begin(key, child.w >> 1u, random_stream, stream_tag(dispatch.generation, PURPOSE_PAIR_DRAWS));
     uint first_cut = 0u;
     uint second_cut = 0u;
     if (mating == MATING_TWO_POINT) {
@@ -81,7 +83,7 @@ void main() {
             second_cut = swap;
         }
     }
-    Stream mutation = stream_begin(key, child.w, population, stream_tag(dispatch.generation, PURPOSE_MUTATION));
+    Stream mutation = stream_begin(key, child.w, random_stream, stream_tag(dispatch.generation, PURPOSE_MUTATION));
     uint next_mutation = mutation_skip(setting.w, stream_word(mutation));
     mutation = stream_advance(mutation);
 

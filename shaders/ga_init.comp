@@ -18,7 +18,8 @@ layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
 layout(std430, binding = 2) readonly buffer Targets { float targets[]; };
 layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; };
 layout(std430, binding = 4) readonly buffer Chosen { uint chosen[]; };          // write mode: candidate per slot
-layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };     // per population: .z = gene range
+// Per population two uvec4: [2p].z = gene range, [2p + 1].x = the population's random stream.
+layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
 
 layout(push_constant) uniform Push {
     uint first_tile;
@@ -38,9 +39,10 @@ void main() {
     if (chromosome >= push.chromosomes) return;
     uint slot = chromosome_index(tile, lane, gl_WorkGroupSize.x);
     uint candidate = WRITE == 1u ? chosen[slot] : push.round * push.chromosomes + chromosome;
-    float range = uintBitsToFloat(settings[population].z);
+    float range = uintBitsToFloat(settings[2u * population].z);
+    uint random_stream = settings[2u * population + 1u].x;
 
-    Stream stream = stream_begin(uvec2(push.key_low, push.key_high), candidate, population,
+    Stream stream = stream_begin(uvec2(push.key_low, push.key_high), candidate, random_stream,
                                  stream_tag(0u, PURPOSE_INITIAL_GENES));
     uint row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
     float pose[TRANSFORMS];

@@ -19,7 +19,7 @@ struct Islands {
             for (std::uint32_t c = 0; c < n; ++c) order[c] = n - 1 - c;   // best first: slot 9, 8, ...
             orders.push_back(order);
         }
-        for (std::uint32_t i = 0; i < count; ++i) views.push_back({100 + i, orders[i]});
+        for (std::uint32_t i = 0; i < count; ++i) views.push_back({100 + i, orders[i], 100 + i});
     }
     std::vector<std::vector<std::uint32_t>> orders;
     std::vector<pe::ga::IslandView> views;

@@ -255,7 +255,7 @@ private:
                 const auto p = std::uint32_t(i / shape.chromosomes);
                 const auto c = std::uint32_t(i % shape.chromosomes);
                 const float range = batch.ga.populations[p].gene_range;
-                kernel::Stream stream = kernel::stream_begin(key, candidate_of(p, c), p,
+                kernel::Stream stream = kernel::stream_begin(key, candidate_of(p, c), batch.ga.populations[p].random_stream,
                                                              kernel::stream_tag(0u, kernel::PURPOSE_INITIAL_GENES));
                 RunningCost cost(batch.targets(), p);
                 for (uint g = 0; g < layout.genes; ++g) {
@@ -280,7 +280,7 @@ private:
         const std::uint32_t mother = sibling ? child.father : child.mother;
         const glm::uvec2 key = philox_key(batch.ga.seed);
 
-        kernel::Stream pair = kernel::stream_begin(key, child.child_index >> 1u, child.population,
+        kernel::Stream pair = kernel::stream_begin(key, child.child_index >> 1u, setting.random_stream,
                                                    kernel::stream_tag(generation, kernel::PURPOSE_PAIR_DRAWS));
         uint first_cut = 0;
         uint second_cut = 0;
@@ -290,7 +290,7 @@ private:
             second_cut = kernel::stream_word(pair) % (genes + 1u);
             if (first_cut > second_cut) std::swap(first_cut, second_cut);
         }
-        kernel::Stream mutation = kernel::stream_begin(key, child.child_index, child.population,
+        kernel::Stream mutation = kernel::stream_begin(key, child.child_index, setting.random_stream,
                                                        kernel::stream_tag(generation, kernel::PURPOSE_MUTATION));
         uint next_mutation = mutation_skip(thresholds, genes, kernel::stream_word(mutation));
         mutation = kernel::stream_advance(mutation);

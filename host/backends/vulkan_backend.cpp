@@ -143,7 +143,8 @@ public:
         std::vector<std::uint32_t> settings;
         for (const PopulationGaSettings& s : parameters.populations) {
             settings.insert(settings.end(), {s.mating, std::bit_cast<std::uint32_t>(s.blend_rate),
-                                             std::bit_cast<std::uint32_t>(s.gene_range), s.mutation_table});
+                                             std::bit_cast<std::uint32_t>(s.gene_range), s.mutation_table,
+                                             s.random_stream, 0, 0, 0});
         }
         vb.ga_settings = upload_buffer(settings.data(), settings.size() * 4);
         vb.mutation_skips = upload_buffer(parameters.mutation_skips.data(), parameters.mutation_skips.size() * 4);

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 
 #include "cli/commands.hpp"
 #include "cli/common_flags.hpp"
@@ -10,6 +11,9 @@
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bvh.hpp"
+#if POPENGINE_HAVE_MPI
+#include "mpi/mpi_exchange.hpp"
+#endif
 
 namespace pe::cli {
 namespace {
@@ -32,6 +36,11 @@ std::vector<Flag> ga_flags() {
          {"clustered", "whole"}},
         {"cost", Kind::choice, "mae", "mean absolute difference (the paper's Eq. 1) or rmse", 0, 0, {"mae", "rmse"}},
         {"seed", Kind::integer, "1", "seed of every random draw", 0, 9.2e18},
+        {"islands", Kind::integer, "1", "islands per problem (setting, trial, cluster) that exchange migrants", 1, 1e5},
+        {"topology", Kind::choice, "ring", "which islands send to which", 0, 0, {"ring", "full", "none"}},
+        {"replacement", Kind::choice, "worst", "what arriving migrants replace", 0, 0, {"worst", "random"}},
+        {"migration-period", Kind::integer, "10", "generations between migrations", 1, 1e7},
+        {"migrants", Kind::integer, "1", "best chromosomes each island sends to each neighbour", 1, 1e7},
     };
 }
 
@@ -99,6 +108,11 @@ ga::Config ga_config_from(const Flags& flags) {
         throw InputError("popengine ga: --keep " + flags.text("keep") + " keeps " + std::to_string(config.kept()) + " of --population " +
                          std::to_string(config.population) + " chromosomes; at least 2 parents and 1 child are needed");
     }
+    config.islands.islands = std::uint32_t(flags.integer("islands"));
+    config.islands.topology = ga::parse_topology(flags.text("topology"));
+    config.islands.replacement = ga::parse_replacement(flags.text("replacement"));
+    config.islands.period = std::uint32_t(flags.integer("migration-period"));
+    config.islands.migrants = std::uint32_t(flags.integer("migrants"));
     if (config.tournament_size > config.kept()) {
         throw InputError("popengine ga: --tournament-size " + flags.text("tournament-size") + " exceeds the " +
                          std::to_string(config.kept()) + " chromosomes kept");
@@ -113,13 +127,29 @@ int run_ga(int argc, char** argv) {
     Flags flags("ga", "The paper's GA controller: learns the reference's transformations; every setting and trial in one batch.",
                 join_flags(ga_flags(), checkpoint_flags(), reference_flags(), backend_flags(),
                            std::vector<Flag>{{"out", Flag::Kind::text, "ga.json",
-                                              "results as JSON (written to a temporary name, then renamed)"}}));
+                                              "results as JSON (written to a temporary name, then renamed); under "
+                                              "--mpi each rank writes NAME.rankR.json"},
+                                             {"mpi", Flag::Kind::toggle, "",
+                                              "islands spread over the ranks of an MPI job (mpirun -np R popengine ga ...)"}}));
     flags.parse(argc, argv, 2);
     if (flags.help_requested()) {
         std::cout << flags.help();
         return 0;
     }
     ga::Config config = ga_config_from(flags);
+    std::unique_ptr<ga::MigrantExchange> exchange;
+    std::string out = flags.text("out");
+    if (flags.toggle("mpi")) {
+#if POPENGINE_HAVE_MPI
+        exchange = std::make_unique<mpi::MpiExchange>();
+        config.exchange = exchange.get();
+        std::filesystem::path path = out;
+        out = (path.parent_path() / (path.stem().string() + ".rank" + std::to_string(exchange->rank()) +
+                                     path.extension().string())).string();
+#else
+        throw InputError("popengine ga: --mpi: this popengine was built without MPI (scripts/install-mpi-deps.sh, then rebuild)");
+#endif
+    }
     // Every path is checked before any work, so a typo costs no run.
     auto check_folder = [&](const std::string& flag) {
         const std::filesystem::path folder = std::filesystem::absolute(flags.text(flag)).parent_path();
@@ -161,9 +191,15 @@ int run_ga(int argc, char** argv) {
             throw;
         }
     }();
-    print_ga_table(std::cout, config, result, backend->device_description());
-    write_ga_json(flags.text("out"), config, result, loaded.source, backend->device_description());
-    std::cout << "wrote " << flags.text("out") << "\n";
+    if (!exchange || exchange->rank() == 0) print_ga_table(std::cout, config, result, backend->device_description());
+    write_ga_json(out, config, result, loaded.source, backend->device_description());
+    if (exchange) {
+        std::cout << "rank " << exchange->rank() << " of " << exchange->ranks() << ": " << result.migrants_moved
+                  << " migrants moved within the rank, " << result.migrants_sent << " sent, " << result.migrants_received
+                  << " received; wrote " << out << "\n";
+    } else {
+        std::cout << "wrote " << out << "\n";
+    }
     return 0;
 }
 

@@ -39,10 +39,15 @@ void write_ga_json(const std::string& path, const ga::Config& config, const ga::
         json.field("acceptable_cost", config.acceptable_cost).field("max_generations", config.max_generations);
         json.field("layout", ga::to_string(config.layout)).field("cost", to_string(config.cost));
         json.field("seed", config.seed).field("reference", reference_source);
+        json.field("islands", config.islands.islands).field("topology", ga::to_string(config.islands.topology));
+        json.field("replacement", ga::to_string(config.islands.replacement));
+        json.field("migration_period", config.islands.period).field("migrants", config.islands.migrants);
         json.end_object();
         json.field("backend", result.backend).field("device", device).field("seconds", result.seconds);
         json.field("evaluations", result.evaluations);
         json.field("bytes_to_backend", result.bytes_to_backend).field("bytes_from_backend", result.bytes_from_backend);
+        json.field("migrants_moved", result.migrants_moved).field("migrants_sent", result.migrants_sent);
+        json.field("migrants_received", result.migrants_received);
         json.key("settings").begin_array();
         for (const ga::SettingSummary& s : ga::summarize(result, config)) {
             json.begin_object();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
+#include <tuple>
 
 #include "errors.hpp"
 #include "ga/checkpoint.hpp"
@@ -37,17 +38,30 @@ void record_best(PopulationState& state, const Config& config) {
     state.running = still_running(state.result, config);
 }
 
-// The learnt motion of every trial from its populations' best chromosomes, and its mean absolute error: the
+// Each problem's (setting, trial, cluster) best island: the population that stands for it in the results.
+std::vector<std::uint32_t> best_islands(const std::vector<PopulationState>& states, std::uint32_t islands) {
+    std::vector<std::uint32_t> best;
+    for (std::uint32_t first = 0; first < states.size(); first += islands) {
+        std::uint32_t chosen = first;
+        for (std::uint32_t p = first + 1; p < first + islands; ++p) {
+            if (states[p].result.best_cost < states[chosen].result.best_cost) chosen = p;
+        }
+        best.push_back(chosen);
+    }
+    return best;
+}
+
+// The learnt motion of every trial from its problems' best chromosomes, and its mean absolute error: the
 // increments summed from the start pose, cluster after cluster.
 void learnt_motions(Backend& backend, const Batch& batch, const std::vector<PopulationState>& states,
-                    const motion::Reference& reference, std::uint32_t clusters, std::vector<motion::Reference>& motions,
-                    std::vector<float>& errors) {
+                    const motion::Reference& reference, std::uint32_t clusters, std::uint32_t islands,
+                    std::vector<motion::Reference>& motions, std::vector<float>& errors) {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
-    for (std::uint32_t p = 0; p < states.size(); ++p) best.push_back({p, states[p].order[0]});
+    for (std::uint32_t p : best_islands(states, islands)) best.push_back({p, states[p].order[0]});
     const std::vector<float> genes = backend.read_chromosomes(batch, best);
     const std::uint32_t t_count = reference.transforms();
     const std::uint32_t g_count = batch.shape().genes;
-    const auto runs = std::uint32_t(states.size() / clusters);
+    const auto runs = std::uint32_t(best.size() / clusters);
     motions.assign(runs, reference);
     errors.assign(runs, 0.0f);
     for (std::uint32_t run = 0; run < runs; ++run) {
@@ -167,6 +181,11 @@ void Config::validate() const {
     }
     if (!(acceptable_cost >= 0.0)) throw InputError("ga: the acceptable cost AC must be >= 0");
     if (max_generations < 1) throw InputError("ga: the maximum generations MI must be at least 1");
+    islands.validate(population);
+    if (exchange && islands.islands % exchange->ranks() != 0) {
+        throw InputError("ga: " + std::to_string(islands.islands) + " islands do not divide over " +
+                         std::to_string(exchange->ranks()) + " ranks");
+    }
     if (!checkpoint_path.empty()) {
         if (checkpoint_every < 1) throw InputError("ga: checkpoints must be written at least every 1 generation");
         const std::filesystem::path folder = std::filesystem::absolute(checkpoint_path).parent_path();
@@ -176,7 +195,8 @@ void Config::validate() const {
     }
 }
 
-Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs) {
+Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs,
+                    std::uint32_t islands) {
     const std::uint32_t t_count = reference.transforms();
     Targets targets;
     targets.transforms = t_count;
@@ -185,7 +205,7 @@ Targets targets_for(const motion::Reference& reference, Layout layout, CostKind 
         targets.genes = reference.frames * t_count;
         targets.rows = reference.start;
         targets.rows.insert(targets.rows.end(), reference.values.begin(), reference.values.end());
-        targets.row_of_population.assign(runs, 0);
+        targets.row_of_population.assign(std::size_t(runs) * islands, 0);
         return targets;
     }
     targets.genes = t_count;
@@ -194,7 +214,8 @@ Targets targets_for(const motion::Reference& reference, Layout layout, CostKind 
         for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(reference.value(f, t));
     }
     for (std::uint32_t run = 0; run < runs; ++run)
-        for (std::uint32_t f = 0; f < reference.frames; ++f) targets.row_of_population.push_back(f);
+        for (std::uint32_t f = 0; f < reference.frames; ++f)
+            for (std::uint32_t island = 0; island < islands; ++island) targets.row_of_population.push_back(f);
     return targets;
 }
 
@@ -232,8 +253,15 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     const auto runs = std::uint32_t(config.settings.size() * config.trials);
     const std::uint32_t clusters = config.layout == Layout::clustered ? reference.frames : 1;
     const std::uint32_t n = config.population;
-    Targets targets = targets_for(reference, config.layout, config.cost, runs);
-    const BatchShape shape{runs * clusters, n, targets.genes};
+    const std::uint32_t islands = config.local_islands();
+    // Population p is island p % islands of problem p / islands; problem q is cluster q % clusters of run q / clusters.
+    const std::uint32_t problems = runs * clusters;
+    Targets targets = targets_for(reference, config.layout, config.cost, runs, islands);
+    const BatchShape shape{problems * islands, n, targets.genes};
+    auto setting_of = [&](std::uint32_t p) -> const Setting& { return config.settings[p / islands / clusters / config.trials]; };
+    // The population's index among every process's islands: what its random numbers are keyed by.
+    const std::uint32_t first_island = config.exchange ? config.exchange->rank() * islands : 0;
+    auto stream_of = [&](std::uint32_t p) { return p / islands * config.islands.islands + first_island + p % islands; };
     const std::uint64_t run_fingerprint = fingerprint(config, reference);
     Checkpoint resumed;
     if (!config.resume_from.empty()) {
@@ -246,8 +274,8 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     parameters.seed = config.seed;
     parameters.mutation_skips = mutation_skip_table(config.mutation_rate, shape.genes);
     for (std::uint32_t p = 0; p < shape.populations; ++p) {
-        const Setting& setting = config.settings[p / clusters / config.trials];
-        parameters.populations.push_back({mating_code(setting.mating), config.blend_rate, gene_range, 0});
+        const Setting& setting = setting_of(p);
+        parameters.populations.push_back({mating_code(setting.mating), config.blend_rate, gene_range, 0, stream_of(p)});
     }
     backend.set_ga_parameters(*batch, parameters);
     ThreadPool& threads = backend.threads();
@@ -277,7 +305,7 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     std::vector<float> motion_errors;
     auto follow_motion = [&] {
         if (!config.follow_motion_error) return;
-        learnt_motions(backend, *batch, states, reference, clusters, motions, motion_errors);
+        learnt_motions(backend, *batch, states, reference, clusters, islands, motions, motion_errors);
         for (std::uint32_t r = 0; r < runs; ++r) motion_error_curves[r].push_back(motion_errors[r]);
     };
     auto save_checkpoint = [&](std::uint32_t generation) {
@@ -290,6 +318,81 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
         if (progress) progress(0, running_count());
     }
 
+    // Every island takes part in every migration step, stopped or not, so that all processes agree on the links.
+    auto migrate_islands = [&](std::uint32_t generation) {
+        std::vector<Migration> moves;
+        std::vector<MigrantPacket> outgoing;
+        std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals;   // (problem, arrival)
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> sources;          // the outgoing migrants
+        for (std::uint32_t q = 0; q < problems; ++q) {
+            std::vector<IslandView> views;
+            for (std::uint32_t i = 0; i < islands; ++i) {
+                views.push_back({q * islands + i, states[q * islands + i].order, stream_of(q * islands + i)});
+            }
+            IslandStep step = plan_island_step(config.islands, views, first_island, config.islands.islands, config.seed, generation);
+            moves.insert(moves.end(), step.local.begin(), step.local.end());
+            for (auto [sender, receiver] : step.outgoing) {
+                MigrantPacket packet{q, sender, receiver, {}, {}};
+                const std::uint32_t p = q * islands + (sender - first_island);
+                for (std::uint32_t j = 0; j < config.islands.migrants; ++j) {
+                    sources.push_back({p, states[p].order[j]});
+                    packet.costs.push_back(states[p].costs[states[p].order[j]]);
+                }
+                outgoing.push_back(std::move(packet));
+            }
+            for (IslandStep::Arrival& arrival : step.arrivals) arrivals.push_back({q, std::move(arrival)});
+        }
+        // Costs follow their migrants on the host; both are read before anything moves.
+        std::vector<std::pair<std::uint64_t, float>> new_costs;
+        for (const Migration& m : moves) {
+            new_costs.push_back({std::uint64_t(m.to_population) * n + m.to_chromosome,
+                                 states[m.from_population].costs[m.from_chromosome]});
+        }
+        const std::vector<float> outgoing_genes = backend.read_chromosomes(*batch, sources);
+        for (std::size_t i = 0; i < outgoing.size(); ++i) {
+            const auto first = outgoing_genes.begin() + std::ptrdiff_t(i * config.islands.migrants * shape.genes);
+            outgoing[i].genes.assign(first, first + std::ptrdiff_t(config.islands.migrants * shape.genes));
+        }
+        backend.migrate(*batch, moves);
+        result.migrants_moved += moves.size();
+        result.migrants_sent += sources.size();
+        if (config.exchange) {
+            std::sort(arrivals.begin(), arrivals.end(), [](const auto& a, const auto& b) {
+                return std::tie(a.first, a.second.to_island, a.second.from_island) <
+                       std::tie(b.first, b.second.to_island, b.second.from_island);
+            });
+            const std::vector<MigrantPacket> incoming =
+                config.exchange->exchange(generation, islands, std::move(outgoing), std::uint32_t(arrivals.size()));
+            std::vector<std::pair<std::uint32_t, std::uint32_t>> landing;
+            std::vector<float> genes, costs;
+            for (std::size_t i = 0; i < arrivals.size(); ++i) {
+                const auto& [q, arrival] = arrivals[i];
+                const MigrantPacket& packet = incoming[i];
+                if (packet.problem != q || packet.from_island != arrival.from_island || packet.to_island != arrival.to_island ||
+                    packet.costs.size() != arrival.chromosomes.size()) {
+                    throw InputError("ga: the migrants received do not match this rank's islands (a rank runs another configuration?)");
+                }
+                for (std::size_t j = 0; j < arrival.chromosomes.size(); ++j) {
+                    landing.push_back({arrival.population, arrival.chromosomes[j]});
+                    new_costs.push_back({std::uint64_t(arrival.population) * n + arrival.chromosomes[j], packet.costs[j]});
+                }
+                genes.insert(genes.end(), packet.genes.begin(), packet.genes.end());
+                costs.insert(costs.end(), packet.costs.begin(), packet.costs.end());
+            }
+            backend.write_chromosomes(*batch, landing, genes, costs);
+            result.migrants_received += landing.size();
+        }
+        for (auto [slot, cost] : new_costs) states[slot / n].costs[slot % n] = cost;
+        threads.parallel_for(shape.populations, [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t p = begin; p < end; ++p) {
+                rank(states[p]);
+                // A stopped island keeps its curve, but what it received may be better.
+                if (!states[p].running) states[p].result.best_cost = states[p].costs[states[p].order[0]];
+            }
+        });
+    };
+    const bool migrating = config.islands.neighbours() > 0 && config.islands.islands > 1;
+
     const std::uint32_t kept = config.kept();
     const std::uint32_t children_per_population = config.children();
     std::vector<ChildRecord> children;
@@ -300,7 +403,8 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
         for (std::uint32_t p = 0; p < shape.populations; ++p) {
             if (states[p].running) running.push_back(p);
         }
-        if (running.empty()) break;
+        // Other processes wait for this one's migrants until the last generation.
+        if (running.empty() && !config.exchange) break;
         children.resize(running.size() * children_per_population);
         child_costs.resize(children.size());
         threads.parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
@@ -309,8 +413,8 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
                 const PopulationState& state = states[p];
                 std::vector<float> kept_costs(kept);
                 for (std::uint32_t i = 0; i < kept; ++i) kept_costs[i] = state.costs[state.order[i]];
-                HostStream random(config.seed, 0, p, kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
-                const Setting& setting = config.settings[p / clusters / config.trials];
+                HostStream random(config.seed, 0, stream_of(p), kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
+                const Setting& setting = setting_of(p);
                 const auto pairs = choose_pairs(setting.pairing, kept_costs, state.costs[state.order[kept]],
                                                 (children_per_population + 1) / 2, config.tournament_size, random);
                 for (std::uint32_t j = 0; j < children_per_population; ++j) {
@@ -319,7 +423,7 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
                 }
             }
         });
-        backend.breed(*batch, generation, children, child_costs);
+        if (!children.empty()) backend.breed(*batch, generation, children, child_costs);
         result.evaluations += children.size();
         result.bytes_to_backend += children.size() * 16;
         result.bytes_from_backend += children.size() * 4;
@@ -332,9 +436,10 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
                 }
                 state.result.generations = generation;
                 rank(state);
-                record_best(state, config);
             }
         });
+        if (migrating && generation % config.islands.period == 0) migrate_islands(generation);
+        for (std::uint32_t p : running) record_best(states[p], config);
         follow_motion();
         const std::uint32_t still = running_count();
         if (progress) progress(generation, still);
@@ -345,7 +450,8 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     }
 
     // The learnt motions: without follow_motion_error, the run's one download of genes.
-    learnt_motions(backend, *batch, states, reference, clusters, motions, motion_errors);
+    learnt_motions(backend, *batch, states, reference, clusters, islands, motions, motion_errors);
+    const std::vector<std::uint32_t> representative = best_islands(states, islands);
     for (std::uint32_t run_index = 0; run_index < runs; ++run_index) {
         TrialResult trial;
         trial.setting = config.settings[run_index / config.trials];
@@ -355,14 +461,13 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
         trial.motion_error_curve = std::move(motion_error_curves[run_index]);
         std::size_t curve_length = 0;
         for (std::uint32_t k = 0; k < clusters; ++k) {
-            const PopulationResult& population = states[run_index * clusters + k].result;
+            const PopulationResult& population = states[representative[run_index * clusters + k]].result;
             trial.steps = std::max(trial.steps, population.generations);
             curve_length = std::max(curve_length, population.best_cost_curve.size());
         }
         trial.cost_curve.assign(curve_length, 0.0f);
         for (std::uint32_t k = 0; k < clusters; ++k) {
-            const std::uint32_t p = run_index * clusters + k;
-            const PopulationResult& population = states[p].result;
+            const PopulationResult& population = states[representative[run_index * clusters + k]].result;
             trial.cost += population.best_cost / float(clusters);
             for (std::size_t g = 0; g < curve_length; ++g) {
                 // A stopped population keeps its last best cost.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "backend.hpp"
+#include "ga/islands.hpp"
 #include "ga/pairing.hpp"
 #include "motion/reference.hpp"
 
@@ -52,9 +53,16 @@ struct Config {
     std::string checkpoint_path;
     std::uint32_t checkpoint_every = 10;
     std::string resume_from;
+    // The island model (ga/islands.hpp): every problem (setting, trial, cluster) evolves as `islands.islands`
+    // populations that exchange migrants. With an exchange, this process holds its share of each problem's
+    // islands (islands / ranks of them) and the other ranks the rest.
+    IslandConfig islands;
+    MigrantExchange* exchange = nullptr;
 
     std::uint32_t kept() const;             // Nk
     std::uint32_t children() const { return population - kept(); }
+    // Islands of each problem in this process.
+    std::uint32_t local_islands() const { return exchange ? islands.islands / exchange->ranks() : islands.islands; }
     // Throws InputError naming the first impossible value.
     void validate() const;
 };
@@ -65,7 +73,8 @@ struct PopulationResult {
     std::vector<float> best_cost_curve;     // after the initial population, then after each generation
 };
 
-// A trial: one population (whole motion) or the F cluster populations of one run (clustered).
+// A trial: one population (whole motion) or the F cluster populations of one run (clustered); with islands,
+// the best island of each.
 struct TrialResult {
     Setting setting;
     std::uint32_t trial = 0;
@@ -81,6 +90,9 @@ struct Result {
     std::vector<TrialResult> trials;        // setting-major, then trial
     std::vector<PopulationResult> populations;
     std::uint64_t evaluations = 0;          // chromosomes generated and costed
+    std::uint64_t migrants_moved = 0;       // between islands of this process, device to device
+    std::uint64_t migrants_sent = 0;        // to islands of other processes
+    std::uint64_t migrants_received = 0;
     std::uint64_t bytes_to_backend = 0;     // child records sent over the run
     std::uint64_t bytes_from_backend = 0;   // costs read back over the run
     double seconds = 0;                     // the whole run, set-up included
@@ -104,6 +116,7 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
 
 // The targets the layout measures chromosomes against: clustered, row f starts from the original pose of frame
 // f - 1 (the start pose for f = 0) and compares with frame f; whole motion, one row from the start pose.
-Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs);
+Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs,
+                    std::uint32_t islands = 1);
 
 }  // namespace pe::ga

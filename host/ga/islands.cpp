@@ -76,7 +76,7 @@ std::vector<std::uint32_t> landing_places(const IslandConfig& config, const Isla
     // Distinct positions past the receiver's best k, which it is sending away at the same step.
     std::vector<std::uint32_t> candidates(n - config.migrants);
     std::iota(candidates.begin(), candidates.end(), config.migrants);
-    HostStream random(seed, 1, to.population, kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
+    HostStream random(seed, 1, to.random_stream, kernel::stream_tag(generation, kernel::PURPOSE_PAIRING));
     for (std::uint32_t i = 0; i < arriving; ++i) {
         std::swap(candidates[i], candidates[i + random.below(std::uint32_t(candidates.size()) - i)]);
         places[i] = candidates[i];

@@ -35,6 +35,7 @@ struct IslandConfig {
 struct IslandView {
     std::uint32_t population;
     std::span<const std::uint32_t> best_first;
+    std::uint32_t random_stream;   // the island's stream, as in PopulationGaSettings
 };
 
 // One migration step of one problem's islands as this process sees it. Island i's best k go to each
