@@ -32,6 +32,13 @@ if(TARGET popengine_mpi)
   add_test(NAME MpiExchange.DeadRankFailsWithinTimeout COMMAND ${CMAKE_COMMAND} -DEXPECT=failure
            "-DREGEX=rank 0: no migrants from rank 1 after 2 s .generation 10.. a peer rank has died or is stuck"
            -DMAX_SECONDS=20 -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_check.cmake -- ${MPI_TWO_RANKS} dead)
+  add_test(NAME MpiGa.IslandsOverTwoRanksAreDeterministic COMMAND ${CMAKE_COMMAND} -DEXPECT=deterministic -P
+           ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_check.cmake -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
+           --oversubscribe --allow-run-as-root $<TARGET_FILE:popengine> ga --islands 4 --mpi --backend cpu --seed 7
+           --mi 30 --ac 0 --migration-period 5 --migrants 2 --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_ga.json)
+  set_tests_properties(MpiGa.IslandsOverTwoRanksAreDeterministic PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 120
+    FAIL_REGULAR_EXPRESSION " 0 received")   # migrants must arrive on both ranks
   # Only the dead-rank job gets a short timeout: on a loaded machine healthy ranks may start seconds apart.
   set_tests_properties(MpiExchange.TwoRanks PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 120)

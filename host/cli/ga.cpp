@@ -1,5 +1,6 @@
 // `popengine ga`: the paper's GA controller on a reference motion, every pairing x mating setting and trial in
 // one batch; prints the paper's table layout and writes the full results as JSON.
+#include <bit>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -194,6 +195,14 @@ int run_ga(int argc, char** argv) {
     if (!exchange || exchange->rank() == 0) print_ga_table(std::cout, config, result, backend->device_description());
     write_ga_json(out, config, result, loaded.source, backend->device_description());
     if (exchange) {
+        // A fingerprint of every population's best-cost curve, bit for bit: equal runs print equal digests.
+        std::uint64_t digest = 14695981039346656037ull;
+        for (const ga::PopulationResult& population : result.populations) {
+            for (float cost : population.best_cost_curve) {
+                digest = (digest ^ std::bit_cast<std::uint32_t>(cost)) * 1099511628211ull;
+            }
+        }
+        std::cout << "rank " << exchange->rank() << " digest " << std::hex << digest << std::dec << "\n";
         std::cout << "rank " << exchange->rank() << " of " << exchange->ranks() << ": " << result.migrants_moved
                   << " migrants moved within the rank, " << result.migrants_sent << " sent, " << result.migrants_received
                   << " received; wrote " << out << "\n";
