@@ -86,7 +86,7 @@ target_link_libraries(popengine PRIVATE popengine_lib)
 
 # Islands across machines (host/mpi, README "Islands across machines (MPI)"): optional. Without MPI, or with
 # -DPOPENGINE_MPI=OFF, nothing here is built and the single-process build is unchanged.
-# scripts/install-mpi-deps.sh installs OpenMPI from Debian's packages.
+# scripts/install-deps.sh mpi (which scripts/build.sh runs) installs OpenMPI from Debian's packages.
 option(POPENGINE_MPI "Build the MPI island exchange" ON)
 if(POPENGINE_MPI)
   set(MPI_CXX_SKIP_MPICXX TRUE)   # the C API only: the deprecated MPI-2 C++ bindings are not used
@@ -100,7 +100,7 @@ if(POPENGINE_MPI AND MPI_CXX_FOUND)
   target_link_libraries(popengine PRIVATE popengine_mpi)
   message(STATUS "popengine: MPI island exchange on (${MPIEXEC_EXECUTABLE})")
 else()
-  message(STATUS "popengine: MPI island exchange off (scripts/install-mpi-deps.sh installs OpenMPI)")
+  message(STATUS "popengine: MPI island exchange off (scripts/install-deps.sh mpi installs OpenMPI)")
 endif()
 
 if(POPENGINE_BUILD_TESTS)

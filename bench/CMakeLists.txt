@@ -7,7 +7,7 @@ add_executable(popengine_ql_bench ${CMAKE_CURRENT_SOURCE_DIR}/ql_bench.cpp)
 target_link_libraries(popengine_ql_bench PRIVATE popengine_lib benchmark::benchmark)
 
 # The whole-run benchmark and the paper's experiments. Its peers are optional: the plain C++ GA loop is always
-# built; pagmo2 (Debian's libpagmo-dev, scripts/install-bench-deps.sh) only where it is found, so the core build
+# built; pagmo2 (Debian's libpagmo-dev, scripts/install-deps.sh bench) only where it is found, so the core build
 # never needs it.
 find_package(Threads REQUIRED)
 find_package(Pagmo QUIET)
@@ -20,7 +20,7 @@ add_executable(popengine_experiments
 target_link_libraries(popengine_experiments PRIVATE popengine_lib Threads::Threads)
 if(POPENGINE_BENCH_PAGMO)
     if(NOT Pagmo_FOUND)
-        message(FATAL_ERROR "POPENGINE_BENCH_PAGMO is ON but pagmo2 was not found (scripts/install-bench-deps.sh)")
+        message(FATAL_ERROR "POPENGINE_BENCH_PAGMO is ON but pagmo2 was not found (scripts/install-deps.sh bench)")
     endif()
     target_sources(popengine_experiments PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pagmo_peer.cpp)
     target_compile_definitions(popengine_experiments PRIVATE POPENGINE_BENCH_PAGMO=1)

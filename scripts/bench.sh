@@ -16,7 +16,7 @@ for arg in "$@"; do
   esac
 done
 
-scripts/install-bench-deps.sh
+scripts/install-deps.sh mpi bench
 cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-bench -j"$(nproc)" --target popengine_bench popengine_experiments
 

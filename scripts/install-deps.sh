@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
-# Installs popengine's build and test dependencies from Debian's packages.
+# Installs popengine's dependencies from Debian's packages: the core build and tests always, and the optional
+# groups named as arguments:
+#   mpi     OpenMPI, for islands across MPI ranks (host/mpi) and their tests; scripts/build.sh asks for it
+#   bench   pagmo2, the benchmarks' peer (scripts/bench.sh asks for it)
 # Idempotent: packages already present are not fetched again, and apt is not touched when nothing is missing.
 set -euo pipefail
 
@@ -9,6 +12,13 @@ packages=(
   glslang-tools libglm-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+for group in "$@"; do
+  case "$group" in
+    mpi) packages+=(libopenmpi-dev openmpi-bin) ;;
+    bench) packages+=(libpagmo-dev) ;;
+    *) echo "popengine: unknown dependency group '$group' (expected mpi or bench)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do
