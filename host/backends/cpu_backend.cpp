@@ -76,29 +76,39 @@ uint mutation_skip(const std::uint32_t* thresholds, uint genes, uint word) {
     return low;
 }
 
-// Costs up to kLanes consecutive chromosomes of one population at once, lane by lane for each gene, so the
-// compiler vectorises across chromosomes while each chromosome's sum keeps the shaders' order.
+// Costs up to kLanes consecutive chromosomes of one population at once: their genes are first transposed into
+// gene-major lanes, then summed lane by lane for each gene, so the compiler vectorises across chromosomes while
+// each chromosome's sum keeps the shaders' order.
 constexpr std::uint32_t kLanes = 8;
 
 template <uint kCost>
-void evaluate_block(CpuBatch& batch, std::uint32_t population, std::uint32_t first, uint lanes) {
+void evaluate_block(CpuBatch& batch, std::uint32_t population, std::uint32_t first, uint lanes, std::vector<float>& transposed) {
     const TileLayout& layout = batch.layout();
     const Targets& targets = batch.targets();
     const uint transforms = targets.transforms;
     const uint genes = layout.genes;
     const float* row = targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride();
     const float* block = batch.genes.data() + layout.gene(population, first, 0);
+    transposed.resize(std::size_t(genes) * kLanes);
+    for (uint lane = 0; lane < kLanes; ++lane) {
+        const float* chromosome = block + std::size_t(lane < lanes ? lane : 0) * genes;
+        for (uint g = 0; g < genes; ++g) transposed[std::size_t(g) * kLanes + lane] = chromosome[g];
+    }
 
-    float pose[kLanes * 64];   // transforms x lanes; Targets::validate allows up to 64 transforms here
+    // Loops over a width the compiler cannot fold, so its loop vectoriser (not a full unroll into scalars)
+    // takes the lanes.
+    const uint width = transposed.size() / genes;
+    float pose[kLanes * 64];   // transforms x lanes; Targets::validate allows up to 64 transforms
     float sum[kLanes] = {};
     for (uint t = 0; t < transforms; ++t)
-        for (uint lane = 0; lane < kLanes; ++lane) pose[t * kLanes + lane] = row[t];
+        for (uint lane = 0; lane < width; ++lane) pose[t * kLanes + lane] = row[t];
     for (uint g = 0; g < genes; g += transforms) {
         for (uint t = 0; t < transforms; ++t) {
             const float original = row[transforms + g + t];
+            const float* gene = transposed.data() + std::size_t(g + t) * kLanes;
             float* learnt = pose + t * kLanes;
-            for (uint lane = 0; lane < kLanes; ++lane) {
-                learnt[lane] += block[std::size_t(lane < lanes ? lane : 0) * genes + g + t];
+            for (uint lane = 0; lane < width; ++lane) {
+                learnt[lane] += gene[lane];
                 sum[lane] += kernel::cost_term(kCost, learnt[lane], original);
             }
         }
@@ -147,12 +157,13 @@ public:
         const std::uint32_t blocks_per_population = (n + kLanes - 1) / kLanes;
         pool_.parallel_for(std::uint64_t(batch.shape().populations) * blocks_per_population,
                            [&](std::uint64_t begin, std::uint64_t end) {
+            std::vector<float> transposed;
             for (std::uint64_t b = begin; b < end; ++b) {
                 const auto population = std::uint32_t(b / blocks_per_population);
                 const auto first = std::uint32_t(b % blocks_per_population) * kLanes;
                 const uint lanes = std::min(kLanes, n - first);
-                if (rmse) evaluate_block<kernel::COST_ROOT_MEAN_SQUARE>(cpu, population, first, lanes);
-                else evaluate_block<kernel::COST_MEAN_ABSOLUTE>(cpu, population, first, lanes);
+                if (rmse) evaluate_block<kernel::COST_ROOT_MEAN_SQUARE>(cpu, population, first, lanes, transposed);
+                else evaluate_block<kernel::COST_MEAN_ABSOLUTE>(cpu, population, first, lanes, transposed);
             }
         });
         slots_to_chromosome_major(batch.shape(), batch.layout(), cpu.costs, costs);
