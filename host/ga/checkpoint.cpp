@@ -41,7 +41,7 @@ public:
     template <typename T>
     void put_vector(const std::vector<T>& values) {
         put(std::uint64_t(values.size()));
-        bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+        if (!values.empty()) bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
     }
     void put_string(const std::string& text) {
         put(std::uint64_t(text.size()));
@@ -69,7 +69,8 @@ public:
         const auto count = get<std::uint64_t>();
         if (count > left_ / sizeof(T)) malformed();
         std::vector<T> values(count);
-        std::memcpy(values.data(), take(count * sizeof(T)), count * sizeof(T));
+        const char* bytes = take(count * sizeof(T));
+        if (count > 0) std::memcpy(values.data(), bytes, count * sizeof(T));   // an empty vector's data() may be null
         return values;
     }
     bool at_end() const { return left_ == 0; }
