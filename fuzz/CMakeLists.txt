@@ -1,5 +1,5 @@
-# libFuzzer targets (clang only): build with scripts/fuzz.sh. The code under test is compiled into each target
-# with coverage instrumentation and AddressSanitizer/UndefinedBehaviorSanitizer, not linked from popengine_lib.
+# libFuzzer targets (clang only): build and run with scripts/fuzz.sh. The code under test is compiled into each
+# target with coverage instrumentation and AddressSanitizer/UndefinedBehaviorSanitizer.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "POPENGINE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
 endif()
@@ -11,3 +11,12 @@ target_include_directories(bvh_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/host)
 target_link_libraries(bvh_fuzz PRIVATE glm::glm)
 target_compile_options(bvh_fuzz PRIVATE -Wall -Wextra -Wpedantic ${POPENGINE_FUZZ_FLAGS})
 target_link_options(bvh_fuzz PRIVATE ${POPENGINE_FUZZ_FLAGS})
+
+# The command line: the flag parsing and config building of host/cli are instrumented; the rest of the library
+# (reached only after parsing succeeds, never by this target) is linked as built.
+add_executable(flags_fuzz flags_fuzz.cpp
+  ${CMAKE_SOURCE_DIR}/host/cli/flags.cpp ${CMAKE_SOURCE_DIR}/host/cli/common_flags.cpp
+  ${CMAKE_SOURCE_DIR}/host/cli/ga.cpp ${CMAKE_SOURCE_DIR}/host/cli/ga_output.cpp ${CMAKE_SOURCE_DIR}/host/cli/ql.cpp)
+target_link_libraries(flags_fuzz PRIVATE popengine_lib)
+target_compile_options(flags_fuzz PRIVATE ${POPENGINE_FUZZ_FLAGS})
+target_link_options(flags_fuzz PRIVATE ${POPENGINE_FUZZ_FLAGS})
