@@ -157,6 +157,9 @@ TEST_F(Checkpoints, DamagedOrForeignCheckpointsAreRefused) {
     Config other_population = same;
     other_population.population = 26;
     refused(good, other_population, "comes from another configuration or reference motion");
+    Config other_islands = same;
+    other_islands.islands.migrants = 2;   // the same shape of batch, another migration
+    refused(good, other_islands, "comes from another configuration or reference motion");
     Config fewer_generations = config(kK - 1);
     refused(good, fewer_generations, "is at generation 3, beyond the maximum generations MI 2");
 

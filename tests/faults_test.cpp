@@ -83,7 +83,7 @@ TEST_F(Faults, NoDeviceVulkanExitsFourAndAutoFallsBack) {
     const std::string no_driver = "VK_ICD_FILENAMES=/nonexistent.json VK_DRIVER_FILES=/nonexistent.json";
     const Outcome vulkan = cli(no_driver, kSmallGa + "--backend vulkan --out " + path("ga.json"));
     EXPECT_EQ(vulkan.exit_code, 4);
-    EXPECT_NE(vulkan.err.find("Vulkan"), std::string::npos) << vulkan.err;
+    EXPECT_NE(vulkan.err.find("found no Vulkan driver"), std::string::npos) << vulkan.err;
     EXPECT_FALSE(fs::exists(path("ga.json")));
     const Outcome automatic = cli(no_driver, kSmallGa + "--mi 2 --backend auto --out " + path("ga.json"));
     EXPECT_EQ(automatic.exit_code, 0) << automatic.err;
@@ -144,12 +144,9 @@ TEST_F(Faults, GaPopulationOverOneStorageBindingIsAResourceError) {
     parameters.seed = 1;
     parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
     parameters.populations = {{0, -1.0f, 1.0f, 0}};
-    vulkan->set_ga_parameters(*batch, parameters);
-    const pe::ChildRecord children[] = {{0, 2, 0, 1, 0}};
-    float child_costs[1];
     try {
-        vulkan->breed(*batch, 1, children, child_costs);
-        FAIL() << "a population over one binding was bred";
+        vulkan->set_ga_parameters(*batch, parameters);   // refused when the GA is set up, before any work
+        FAIL() << "a GA over a population larger than one binding was accepted";
     } catch (const pe::ResourceError& error) {
         const std::string message = error.what();
         EXPECT_NE(message.find("storage binding of " + std::to_string(binding) + " bytes"), std::string::npos) << message;

@@ -139,6 +139,7 @@ public:
     void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
         check_ga_parameters(batch, parameters);
         VulkanBatch& vb = as_vulkan(batch);
+        check_population_fits_binding(vb);
         vb.ga = parameters;
         std::vector<std::uint32_t> settings;
         for (const PopulationGaSettings& s : parameters.populations) {
@@ -191,13 +192,7 @@ public:
                std::span<float> child_costs) override {
         VulkanBatch& vb = ga_batch(batch);
         check_children(batch, children, child_costs);
-        if (!vb.plan.whole_groups) {
-            throw ResourceError("vulkan backend: one population of " + std::to_string(batch.shape().chromosomes) + " x " +
-                                std::to_string(batch.shape().genes) + " genes exceeds the device's storage binding of " +
-                                std::to_string(context_.device_info().max_storage_buffer_range) +
-                                " bytes, and mating reads across a whole population; use smaller populations or "
-                                "--backend cpu");
-        }
+        check_population_fits_binding(vb);
         const TileLayout& layout = batch.layout();
         auto* records = static_cast<std::uint32_t*>(vb.children.mapped());
         auto* dispatch = static_cast<std::uint8_t*>(vb.breed_dispatch.mapped());
@@ -311,6 +306,17 @@ public:
 
 private:
     static VulkanBatch& as_vulkan(Batch& batch) { return static_cast<VulkanBatch&>(batch); }
+
+    // Mating reads across a whole population, so one population must fit one storage binding: refused when the
+    // GA is set up, before any work.
+    void check_population_fits_binding(const VulkanBatch& batch) const {
+        if (batch.plan.whole_groups) return;
+        throw ResourceError("vulkan backend: one population of " + std::to_string(batch.shape().chromosomes) + " x " +
+                            std::to_string(batch.shape().genes) + " genes exceeds the device's storage binding of " +
+                            std::to_string(context_.device_info().max_storage_buffer_range) +
+                            " bytes, and mating reads across a whole population; use smaller populations or "
+                            "--backend cpu");
+    }
 
     static VulkanBatch& ga_batch(Batch& batch) {
         VulkanBatch& vb = as_vulkan(batch);

@@ -192,6 +192,14 @@ std::uint64_t fingerprint(const Config& config, const motion::Reference& referen
     out.put(config.cost);
     out.put(config.seed);
     out.put(config.follow_motion_error);
+    out.put(config.islands.islands);
+    out.put(config.islands.topology);
+    out.put(config.islands.replacement);
+    out.put(config.islands.period);
+    out.put(config.islands.migrants);
+    // A rank's checkpoint holds its own islands: it resumes on the same rank of the same job shape.
+    out.put(config.exchange ? config.exchange->rank() : 0u);
+    out.put(config.exchange ? config.exchange->ranks() : 1u);
     out.put(reference.frames);
     out.put(std::uint64_t(reference.channels.size()));
     for (const std::string& channel : reference.channels) out.put_string(channel);

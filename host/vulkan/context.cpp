@@ -161,7 +161,12 @@ VkInstance create_instance(Functions& fn, bool validation, VkDebugUtilsMessenger
     info.enabledExtensionCount = static_cast<std::uint32_t>(extensions.size());
     info.ppEnabledExtensionNames = extensions.data();
     VkInstance instance = VK_NULL_HANDLE;
-    check(fn.vkCreateInstance(&info, nullptr, &instance), "vkCreateInstance");
+    const VkResult created = fn.vkCreateInstance(&info, nullptr, &instance);
+    if (created == VK_ERROR_INCOMPATIBLE_DRIVER) {
+        throw Error("Vulkan: the loader found no Vulkan driver (VK_ERROR_INCOMPATIBLE_DRIVER); install one "
+                    "(mesa-vulkan-drivers for software Vulkan) or use --backend cpu", created);
+    }
+    check(created, "vkCreateInstance");
     load_instance(fn, instance);
     if (validation) {
         if (!fn.vkCreateDebugUtilsMessengerEXT) throw Error("Vulkan: validation is on but VK_EXT_debug_utils is missing");
