@@ -133,8 +133,10 @@ int run_learn(int argc, char** argv) {
     const std::uint32_t populations = std::uint32_t(ga_config.settings.size() * ga_config.trials) *
                                       (ga_config.layout == ga::Layout::clustered ? reference.frames : 1);
     const ga::Result ga_result = ga::run(*backend, reference, ga_config, [&](std::uint32_t generation, std::uint32_t running) {
-        bar.show("GA generation", generation == 0 || running == 0 ? (running == 0 ? ga_config.max_generations : 0) : generation,
-                 ga_config.max_generations, std::to_string(running) + " of " + std::to_string(populations) + " populations running");
+        // Every population may stop before MI: the bar is full once none runs.
+        const std::uint32_t done = running == 0 ? ga_config.max_generations : generation;
+        bar.show("GA generation", done, ga_config.max_generations,
+                 std::to_string(running) + " of " + std::to_string(populations) + " populations running");
     });
     const ga::TrialResult& ga_trial = ga_result.trials.front();
     bar.show("QL", 0, 1, std::to_string(ql_config.characters) + " characters x " + std::to_string(reference.transforms()) + " learners");
