@@ -40,8 +40,9 @@ public:
     RunningCost(const Targets& targets, std::uint32_t population)
         : row_(targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride()),
           transforms_(targets.transforms),
-          kind_(static_cast<uint>(targets.cost)),
-          pose_(row_, row_ + transforms_) {}
+          kind_(static_cast<uint>(targets.cost)) {
+        std::copy(row_, row_ + transforms_, pose_);
+    }
 
     // Genes arrive in order, g = 0, 1, ...: the transform cycles without a division per gene.
     void add(uint g, float gene) {
@@ -56,7 +57,7 @@ private:
     const float* row_;
     uint transforms_;
     uint kind_;
-    std::vector<float> pose_;
+    float pose_[64];   // Targets::validate allows at most 64 transforms; no allocation per child
     uint transform_ = 0;
     float sum_ = 0.0f;
 };

@@ -226,8 +226,6 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
     info.subgroup_size = subgroup.subgroupSize;
     info.timestamps = limits.timestampComputeAndGraphics;
     info.timestamp_period_ns = limits.timestampPeriod;
-    // maxBufferSize is Vulkan 1.3 (maintenance4); before it the allocation limit is the practical one.
-    info.max_buffer_bytes = info.max_allocation_bytes;
 
     VkPhysicalDeviceMemoryProperties memory{};
     fn.vkGetPhysicalDeviceMemoryProperties(device, &memory);
@@ -599,7 +597,6 @@ Sequence& Sequence::dispatch(const Pipeline& pipeline, std::span<const BufferRan
     }
     bind(pipeline, bindings, push_constants);
     context_.fn().vkCmdDispatch(commands_, groups_x, 1, 1);
-    ++dispatches_;
     return *this;
 }
 
@@ -608,7 +605,6 @@ Sequence& Sequence::dispatch_indirect(const Pipeline& pipeline, std::span<const 
     if (!recording_) throw Error("Vulkan: a Sequence cannot be extended after it has run");
     bind(pipeline, bindings, push_constants);
     context_.fn().vkCmdDispatchIndirect(commands_, counts.handle(), offset);
-    ++dispatches_;
     return *this;
 }
 

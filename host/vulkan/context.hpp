@@ -40,7 +40,6 @@ struct DeviceInfo {
     std::uint32_t max_shared_memory_bytes = 0;
     std::uint32_t max_push_constant_bytes = 0;
     std::uint64_t max_allocation_bytes = 0;
-    std::uint64_t max_buffer_bytes = 0;
     std::uint64_t device_local_bytes = 0;   // the largest device-local heap
     std::uint32_t subgroup_size = 0;
     bool unified_memory = false;            // a memory type that is device-local and host-visible at once
@@ -188,7 +187,6 @@ public:
     void run();
     // Device time of the last run(), from timestamps around the recording; nullopt where the device has none.
     std::optional<double> last_run_device_ns() const;
-    std::uint32_t dispatch_count() const { return dispatches_; }
 
 private:
     void bind(const Pipeline& pipeline, std::span<const BufferRange> bindings, const void* push_constants);
@@ -198,7 +196,6 @@ private:
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
     bool recording_ = true;
     bool ran_ = false;
-    std::uint32_t dispatches_ = 0;
 };
 
 }  // namespace pe::vk
