@@ -112,6 +112,7 @@ std::vector<SettingSummary> summarize(const Result& result, const Config& config
 // Called after the initial population and after each generation: (generation, populations still running).
 using Progress = std::function<void(std::uint32_t, std::uint32_t)>;
 
+// A whole run: ga::Engine (ga/engine.hpp) stepped until it is done.
 Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress = {});
 
 // The targets the layout measures chromosomes against: clustered, row f starts from the original pose of frame

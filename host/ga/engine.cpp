@@ -1,0 +1,435 @@
+#include "ga/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <tuple>
+
+#include "errors.hpp"
+#include "thread_pool.hpp"
+
+namespace pe::ga {
+namespace {
+
+std::uint32_t mating_code(Mating mating) {
+    switch (mating) {
+        case Mating::two_point: return kernel::MATING_TWO_POINT;
+        case Mating::uniform: return kernel::MATING_UNIFORM;
+        case Mating::blend: return kernel::MATING_BLEND;
+    }
+    return kernel::MATING_BLEND;
+}
+
+// Sorts best first; ties broken by slot so that both backends, and every run, order alike.
+void rank(PopulationState& state) {
+    std::iota(state.order.begin(), state.order.end(), 0u);
+    std::sort(state.order.begin(), state.order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return state.costs[a] < state.costs[b] || (state.costs[a] == state.costs[b] && a < b);
+    });
+}
+
+void record_best(PopulationState& state, const Config& config) {
+    const float best = state.costs[state.order[0]];
+    state.result.best_cost = best;
+    state.result.best_cost_curve.push_back(best);
+    state.running = still_running(state.result, config);
+}
+
+// Each problem's (setting, trial, cluster) best island: the population that stands for it in the results.
+std::vector<std::uint32_t> best_islands(const std::vector<PopulationState>& states, std::uint32_t islands) {
+    std::vector<std::uint32_t> best;
+    for (std::uint32_t first = 0; first < states.size(); first += islands) {
+        std::uint32_t chosen = first;
+        for (std::uint32_t p = first + 1; p < first + islands; ++p) {
+            if (states[p].result.best_cost < states[chosen].result.best_cost) chosen = p;
+        }
+        best.push_back(chosen);
+    }
+    return best;
+}
+
+// The learnt motion of every run from its problems' best chromosomes, and its mean absolute error: the
+// increments summed from the start pose, cluster after cluster.
+struct LearntMotions {
+    std::vector<motion::Reference> motions;
+    std::vector<float> errors;
+};
+
+LearntMotions learnt_motions(Backend& backend, const Batch& batch, const std::vector<PopulationState>& states,
+                             const motion::Reference& reference, std::uint32_t clusters, std::uint32_t islands) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
+    for (std::uint32_t p : best_islands(states, islands)) best.push_back({p, states[p].order[0]});
+    const std::vector<float> genes = backend.read_chromosomes(batch, best);
+    const std::uint32_t t_count = reference.transforms();
+    const std::uint32_t g_count = batch.shape().genes;
+    const auto runs = std::uint32_t(best.size() / clusters);
+    LearntMotions learnt{std::vector<motion::Reference>(runs, reference), std::vector<float>(runs, 0.0f)};
+    for (std::uint32_t run = 0; run < runs; ++run) {
+        std::vector<float> pose = reference.start;
+        for (std::uint32_t k = 0; k < clusters; ++k) {
+            const float* chromosome = genes.data() + std::size_t(run * clusters + k) * g_count;
+            for (std::uint32_t g = 0; g < g_count; ++g) {
+                const std::uint32_t t = g % t_count;
+                pose[t] += chromosome[g];
+                learnt.motions[run].values[std::size_t(k + g / t_count) * t_count + t] = pose[t];
+            }
+        }
+        double error = 0;
+        for (std::size_t i = 0; i < reference.values.size(); ++i) {
+            error += std::abs(learnt.motions[run].values[i] - reference.values[i]);
+        }
+        learnt.errors[run] = float(error / double(reference.values.size()));
+    }
+    return learnt;
+}
+
+// The best N of oversample x N candidates of every population: chosen[p * N + c] names slot c's candidate.
+std::vector<std::uint32_t> choose_initial_candidates(Backend& backend, Batch& batch, std::uint32_t oversample) {
+    const BatchShape& shape = batch.shape();
+    const std::uint32_t n = shape.chromosomes;
+    std::vector<float> round_costs(shape.chromosome_count());
+    std::vector<std::vector<std::pair<float, std::uint32_t>>> candidates(shape.populations);
+    for (std::uint32_t round = 0; round < oversample; ++round) {
+        backend.score_initial_candidates(batch, round, round_costs);
+        for (std::uint32_t p = 0; p < shape.populations; ++p)
+            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back({round_costs[std::size_t(p) * n + c], round * n + c});
+    }
+    std::vector<std::uint32_t> chosen(shape.chromosome_count());
+    backend.threads().parallel_for(shape.populations, [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t p = begin; p < end; ++p) {
+            std::partial_sort(candidates[p].begin(), candidates[p].begin() + n, candidates[p].end());
+            for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = candidates[p][c].second;
+        }
+    });
+    return chosen;
+}
+
+// Refuses a checkpoint this run cannot continue, before anything is allocated.
+void check_resumable(const Checkpoint& checkpoint, const Config& config, std::uint64_t expected_fingerprint,
+                     const BatchShape& shape, std::uint32_t runs) {
+    if (checkpoint.fingerprint != expected_fingerprint) {
+        throw InputError("ga: the checkpoint " + config.resume_from +
+                         " comes from another configuration or reference motion: only --mi may differ from the run "
+                         "that wrote it");
+    }
+    if (checkpoint.shape.populations != shape.populations || checkpoint.shape.chromosomes != shape.chromosomes ||
+        checkpoint.shape.genes != shape.genes || checkpoint.motion_error_curves.size() != runs) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " holds a batch of " +
+                         checkpoint.shape.to_string() + ", this run needs " + shape.to_string());
+    }
+    if (checkpoint.generation > config.max_generations) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " is at generation " +
+                         std::to_string(checkpoint.generation) + ", beyond the maximum generations MI " +
+                         std::to_string(config.max_generations));
+    }
+}
+
+// A child record as the device receives it; its cost comes back as 4 bytes.
+constexpr std::uint64_t kChildRecordBytes = 16;
+
+// The largest |increment| of the reference: the range m of initial and mutated genes.
+float gene_range_of(const motion::Reference& reference) {
+    if (reference.frames == 0 || reference.transforms() == 0) throw InputError("ga: the reference has no frames");
+    const float range = reference.largest_increment();
+    if (!(range > 0.0f)) throw InputError("ga: the reference does not move (its largest increment is 0)");
+    return range;
+}
+
+}  // namespace
+
+// What one migration step moves, planned on the host before anything moves.
+struct Engine::MigrationPlan {
+    std::vector<Migration> moves;                                          // within this process
+    std::vector<MigrantPacket> outgoing;                                   // to other processes, genes still missing
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> sources;         // the outgoing migrants, packet by packet
+    std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals;  // (problem, arrival) from other processes
+};
+
+Engine::Engine(Backend& backend, const motion::Reference& reference, const Config& config)
+    : backend_(backend), reference_(reference), config_(config), started_(std::chrono::steady_clock::now()) {
+    config_.validate();
+    const float gene_range = gene_range_of(reference_);
+    runs_ = std::uint32_t(config_.settings.size() * config_.trials);
+    clusters_ = config_.layout == Layout::clustered ? reference_.frames : 1;
+    islands_ = config_.local_islands();
+    first_island_ = config_.exchange ? config_.exchange->rank() * islands_ : 0;
+    fingerprint_ = fingerprint(config_, reference_);
+    Targets targets = targets_for(reference_, config_.layout, config_.cost, runs_, islands_);
+    const BatchShape shape{runs_ * clusters_ * islands_, config_.population, targets.genes};
+    Checkpoint resumed;
+    if (!config_.resume_from.empty()) {
+        resumed = read_checkpoint(config_.resume_from);
+        check_resumable(resumed, config_, fingerprint_, shape, runs_);
+    }
+    batch_ = backend_.create_batch(shape, std::move(targets));
+    set_parameters(gene_range);
+    totals_.backend = backend_.name();
+    motion_error_curves_.resize(runs_);
+    if (config_.resume_from.empty()) {
+        start();
+    } else {
+        resume(std::move(resumed));
+    }
+}
+
+const Setting& Engine::setting_of(std::uint32_t population) const {
+    return config_.settings[population / islands_ / clusters_ / config_.trials];
+}
+
+// The population's index among every process's islands: what its random numbers are keyed by.
+std::uint32_t Engine::stream_of(std::uint32_t population) const {
+    return population / islands_ * config_.islands.islands + first_island_ + population % islands_;
+}
+
+void Engine::set_parameters(float gene_range) {
+    GaParameters parameters;
+    parameters.seed = config_.seed;
+    parameters.mutation_skips = mutation_skip_table(config_.mutation_rate, batch_->shape().genes);
+    for (std::uint32_t p = 0; p < batch_->shape().populations; ++p) {
+        parameters.populations.push_back({mating_code(setting_of(p).mating), config_.blend_rate, gene_range, 0, stream_of(p)});
+    }
+    backend_.set_ga_parameters(*batch_, parameters);
+}
+
+void Engine::start() {
+    const BatchShape& shape = batch_->shape();
+    const std::uint32_t n = shape.chromosomes;
+    std::vector<float> costs(shape.chromosome_count());
+    backend_.write_initial_population(*batch_, choose_initial_candidates(backend_, *batch_, config_.oversample), costs);
+    totals_.evaluations += std::uint64_t(config_.oversample + 1) * shape.chromosome_count();
+    states_.resize(shape.populations);
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        states_[p].costs.assign(costs.begin() + std::ptrdiff_t(p) * n, costs.begin() + std::ptrdiff_t(p + 1) * n);
+        states_[p].order.resize(n);
+        rank(states_[p]);
+        record_best(states_[p], config_);
+    }
+    follow_motion();
+}
+
+void Engine::resume(Checkpoint checkpoint) {
+    backend_.write_genes(*batch_, checkpoint.genes);
+    states_ = std::move(checkpoint.populations);
+    for (PopulationState& state : states_) state.running = still_running(state.result, config_);
+    motion_error_curves_ = std::move(checkpoint.motion_error_curves);
+    totals_.evaluations = checkpoint.evaluations;
+    totals_.bytes_to_backend = checkpoint.bytes_to_backend;
+    totals_.bytes_from_backend = checkpoint.bytes_from_backend;
+    generation_ = checkpoint.generation;
+}
+
+std::uint32_t Engine::running() const {
+    return std::uint32_t(std::count_if(states_.begin(), states_.end(), [](const PopulationState& s) { return s.running; }));
+}
+
+bool Engine::done() const {
+    return generation_ >= config_.max_generations || (running() == 0 && !config_.exchange);
+}
+
+std::vector<std::uint32_t> Engine::running_populations() const {
+    std::vector<std::uint32_t> running;
+    for (std::uint32_t p = 0; p < states_.size(); ++p) {
+        if (states_[p].running) running.push_back(p);
+    }
+    return running;
+}
+
+void Engine::step() {
+    ++generation_;
+    const std::vector<std::uint32_t> running = running_populations();
+    breed(running);
+    const bool migrating = config_.islands.neighbours() > 0 && config_.islands.islands > 1;
+    if (migrating && generation_ % config_.islands.period == 0) migrate();
+    for (std::uint32_t p : running) record_best(states_[p], config_);
+    follow_motion();
+    if (checkpoint_due()) checkpoint(config_.checkpoint_path);
+}
+
+// The children of every running population this generation, into children_: its dropped slots, each pair's
+// two siblings from the pairing's draws.
+void Engine::pair(const std::vector<std::uint32_t>& running) {
+    const std::uint32_t kept = config_.kept();
+    const std::uint32_t per_population = config_.children();
+    children_.resize(running.size() * per_population);
+    backend_.threads().parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
+        std::vector<float> kept_costs(kept);
+        for (std::uint64_t r = begin; r < end; ++r) {
+            const std::uint32_t p = running[r];
+            const PopulationState& state = states_[p];
+            for (std::uint32_t i = 0; i < kept; ++i) kept_costs[i] = state.costs[state.order[i]];
+            HostStream random(config_.seed, 0, stream_of(p), kernel::stream_tag(generation_, kernel::PURPOSE_PAIRING));
+            const auto pairs = choose_pairs(setting_of(p).pairing, kept_costs, state.costs[state.order[kept]],
+                                            (per_population + 1) / 2, config_.tournament_size, random);
+            for (std::uint32_t j = 0; j < per_population; ++j) {
+                children_[r * per_population + j] = {p, state.order[kept + j], state.order[pairs[j / 2].first],
+                                                     state.order[pairs[j / 2].second], j};
+            }
+        }
+    });
+}
+
+// Pairs, breeds and costs the children of every running population, then sorts each population again.
+void Engine::breed(const std::vector<std::uint32_t>& running) {
+    pair(running);
+    child_costs_.resize(children_.size());
+    if (!children_.empty()) backend_.breed(*batch_, generation_, children_, child_costs_);
+    totals_.evaluations += children_.size();
+    totals_.bytes_to_backend += children_.size() * kChildRecordBytes;
+    totals_.bytes_from_backend += children_.size() * 4;
+    const std::uint32_t per_population = config_.children();
+    backend_.threads().parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t r = begin; r < end; ++r) {
+            PopulationState& state = states_[running[r]];
+            for (std::uint32_t j = 0; j < per_population; ++j) {
+                state.costs[children_[r * per_population + j].chromosome] = child_costs_[r * per_population + j];
+            }
+            state.result.generations = generation_;
+            rank(state);
+        }
+    });
+}
+
+Engine::MigrationPlan Engine::plan_migration() const {
+    MigrationPlan plan;
+    const std::uint32_t problems = runs_ * clusters_;
+    for (std::uint32_t q = 0; q < problems; ++q) {
+        std::vector<IslandView> views;
+        for (std::uint32_t i = 0; i < islands_; ++i) {
+            const std::uint32_t p = q * islands_ + i;
+            views.push_back({p, states_[p].order, stream_of(p)});
+        }
+        IslandStep step = plan_island_step(config_.islands, views, first_island_, config_.islands.islands,
+                                           config_.seed, generation_);
+        plan.moves.insert(plan.moves.end(), step.local.begin(), step.local.end());
+        for (auto [sender, receiver] : step.outgoing) {
+            MigrantPacket packet{q, sender, receiver, {}, {}};
+            const std::uint32_t p = q * islands_ + (sender - first_island_);
+            for (std::uint32_t j = 0; j < config_.islands.migrants; ++j) {
+                plan.sources.push_back({p, states_[p].order[j]});
+                packet.costs.push_back(states_[p].costs[states_[p].order[j]]);
+            }
+            plan.outgoing.push_back(std::move(packet));
+        }
+        for (IslandStep::Arrival& arrival : step.arrivals) plan.arrivals.push_back({q, std::move(arrival)});
+    }
+    return plan;
+}
+
+void Engine::migrate() {
+    MigrationPlan plan = plan_migration();
+    const std::uint32_t n = config_.population;
+    // Costs follow their migrants on the host; both are read before anything moves.
+    std::vector<std::pair<std::uint64_t, float>> new_costs;
+    for (const Migration& m : plan.moves) {
+        new_costs.push_back({std::uint64_t(m.to_population) * n + m.to_chromosome,
+                             states_[m.from_population].costs[m.from_chromosome]});
+    }
+    const std::size_t packet_floats = std::size_t(config_.islands.migrants) * batch_->shape().genes;
+    const std::vector<float> outgoing_genes = backend_.read_chromosomes(*batch_, plan.sources);
+    for (std::size_t i = 0; i < plan.outgoing.size(); ++i) {
+        const auto first = outgoing_genes.begin() + std::ptrdiff_t(i * packet_floats);
+        plan.outgoing[i].genes.assign(first, first + std::ptrdiff_t(packet_floats));
+    }
+    backend_.migrate(*batch_, plan.moves);
+    totals_.migrants_moved += plan.moves.size();
+    totals_.migrants_sent += plan.sources.size();
+    if (config_.exchange) receive_migrants(std::move(plan.arrivals), std::move(plan.outgoing), new_costs);
+    for (auto [slot, cost] : new_costs) states_[slot / n].costs[slot % n] = cost;
+    backend_.threads().parallel_for(states_.size(), [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t p = begin; p < end; ++p) {
+            rank(states_[p]);
+            // A stopped island keeps its curve, but what it received may be better.
+            if (!states_[p].running) states_[p].result.best_cost = states_[p].costs[states_[p].order[0]];
+        }
+    });
+}
+
+// Sends this process's outgoing migrants, writes those that arrive over their slots and adds their costs to
+// `new_costs`.
+void Engine::receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
+                              std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs) {
+    std::sort(arrivals.begin(), arrivals.end(), [](const auto& a, const auto& b) {
+        return std::tie(a.first, a.second.to_island, a.second.from_island) <
+               std::tie(b.first, b.second.to_island, b.second.from_island);
+    });
+    const std::vector<MigrantPacket> incoming =
+        config_.exchange->exchange(generation_, islands_, std::move(outgoing), std::uint32_t(arrivals.size()));
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> landing;
+    std::vector<float> genes, costs;
+    for (std::size_t i = 0; i < arrivals.size(); ++i) {
+        const auto& [q, arrival] = arrivals[i];
+        const MigrantPacket& packet = incoming[i];
+        if (packet.problem != q || packet.from_island != arrival.from_island || packet.to_island != arrival.to_island ||
+            packet.costs.size() != arrival.chromosomes.size()) {
+            throw InputError("ga: the migrants received do not match this rank's islands (a rank runs another configuration?)");
+        }
+        for (std::size_t j = 0; j < arrival.chromosomes.size(); ++j) {
+            landing.push_back({arrival.population, arrival.chromosomes[j]});
+            new_costs.push_back({std::uint64_t(arrival.population) * config_.population + arrival.chromosomes[j],
+                                 packet.costs[j]});
+        }
+        genes.insert(genes.end(), packet.genes.begin(), packet.genes.end());
+        costs.insert(costs.end(), packet.costs.begin(), packet.costs.end());
+    }
+    backend_.write_chromosomes(*batch_, landing, genes, costs);
+    totals_.migrants_received += landing.size();
+}
+
+void Engine::follow_motion() {
+    if (!config_.follow_motion_error) return;
+    const LearntMotions learnt = learnt_motions(backend_, *batch_, states_, reference_, clusters_, islands_);
+    for (std::uint32_t r = 0; r < runs_; ++r) motion_error_curves_[r].push_back(learnt.errors[r]);
+}
+
+bool Engine::checkpoint_due() const {
+    if (config_.checkpoint_path.empty()) return false;
+    return generation_ % config_.checkpoint_every == 0 || running() == 0 || generation_ == config_.max_generations;
+}
+
+void Engine::checkpoint(const std::string& path) const {
+    const Checkpoint state{fingerprint_, generation_, batch_->shape(), states_, motion_error_curves_,
+                           totals_.evaluations, totals_.bytes_to_backend, totals_.bytes_from_backend,
+                           backend_.read_genes(*batch_)};
+    write_checkpoint(path, state);
+}
+
+// A run's trial: its problems' best islands, their costs averaged over its clusters.
+TrialResult Engine::trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const {
+    TrialResult trial;
+    trial.setting = config_.settings[run / config_.trials];
+    trial.trial = run % config_.trials;
+    trial.motion_error_curve = motion_error_curves_[run];
+    std::size_t curve_length = 0;
+    for (std::uint32_t k = 0; k < clusters_; ++k) {
+        const PopulationResult& population = states_[representative[run * clusters_ + k]].result;
+        trial.steps = std::max(trial.steps, population.generations);
+        curve_length = std::max(curve_length, population.best_cost_curve.size());
+    }
+    trial.cost_curve.assign(curve_length, 0.0f);
+    for (std::uint32_t k = 0; k < clusters_; ++k) {
+        const PopulationResult& population = states_[representative[run * clusters_ + k]].result;
+        trial.cost += population.best_cost / float(clusters_);
+        for (std::size_t g = 0; g < curve_length; ++g) {
+            // A stopped population keeps its last best cost.
+            trial.cost_curve[g] += population.best_cost_curve[std::min(g, population.best_cost_curve.size() - 1)] / float(clusters_);
+        }
+    }
+    return trial;
+}
+
+Result Engine::result() const {
+    Result result = totals_;
+    LearntMotions learnt = learnt_motions(backend_, *batch_, states_, reference_, clusters_, islands_);
+    const std::vector<std::uint32_t> representative = best_islands(states_, islands_);
+    for (std::uint32_t run = 0; run < runs_; ++run) {
+        TrialResult trial = trial_result(run, representative);
+        trial.learned = std::move(learnt.motions[run]);
+        trial.motion_error = learnt.errors[run];
+        result.trials.push_back(std::move(trial));
+    }
+    for (const PopulationState& state : states_) result.populations.push_back(state.result);
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    return result;
+}
+
+}  // namespace pe::ga

@@ -1,0 +1,121 @@
+// The GA as an engine a caller drives generation by generation: ga::run is a loop over it, and a library user
+// can step, migrate, checkpoint and read results between generations.
+//
+// A batch holds P = settings x trials x clusters x islands populations of N chromosomes of G genes (clustered:
+// clusters = F frames, G = T transformations; whole motion: clusters = 1, G = F x T). Population p is island
+// p % islands of problem p / islands; problem q is cluster q % clusters of run (setting, trial) q / clusters.
+//
+// Construction (start):
+//     validate the config and reference; refuse a checkpoint that cannot be resumed
+//     m = the reference's largest |increment|                      genes are drawn uniform in [-m, m)
+//     for each population p:                                         (or: restore genes, costs and curves)
+//         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
+//         sort the N by cost (ties: the lower slot), record the best cost
+//
+// One generation g = step(), g = 1 .. MI:
+//     for each population p still running:                          (all of them at once, threaded / on device)
+//         Nk = round(keep x N) survivors: the best Nk of the sorted order; the other N - Nk slots take children
+//         pairs = choose_pairs(pairing, survivors' costs, ceil((N - Nk) / 2), tournament size,
+//                              Philox(seed, stream p, g, PURPOSE_PAIRING))
+//         child j of pair j / 2 (j even: father first; j odd: the roles swapped) over slot order[Nk + j]:
+//             genes   = mating(father, mother)  two-point crossover | uniform crossover |
+//                                               blend b x father + (1 - b) x mother, b fixed or per gene in [0, 1)
+//             mutate: each gene with probability mutation_rate is redrawn uniform in [-m, m)
+//             cost    = mean |start + running sum of genes - original| (or RMSE) over its G genes
+//         sort by cost (ties: the lower slot)
+//     if islands > 1, the topology has links and g % period == 0:   migrate()
+//     for each population that ran: record its best cost; it stops once best < AC or g = MI
+//     with follow_motion_error: record every trial's motion error from its problems' best islands
+//     with a checkpoint path: write a checkpoint when g % checkpoint_every == 0, g = MI or nothing runs
+//
+// Parameters (Config, ga.hpp) and their ranges:
+//     N population                  >= 4
+//     keep                          (0, 1), with 2 <= round(keep x N) < N
+//     oversample                    >= 1
+//     pairing                       top-bottom, random, rank-weighted, cost-weighted, tournament
+//     mating                        crossover (two-point), uniform, blend
+//     blend_rate b                  [0, 1], or negative: drawn per gene
+//     mutation_rate                 [0, 1]
+//     tournament_size               [1, round(keep x N)]
+//     AC acceptable_cost            a population stops once its best cost is below it (0: never)
+//     MI max_generations            >= 1
+//     trials                        >= 1
+//     islands, topology (ring | fully connected | none), replacement (worst | random), period >= 1,
+//     migrants k >= 1 with every island's arrivals at most N / 2
+//     seed                          any 64-bit value; the same seed gives the same run on the same backend
+#pragma once
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "backend.hpp"
+#include "ga/checkpoint.hpp"
+#include "ga/ga.hpp"
+#include "motion/reference.hpp"
+
+namespace pe::ga {
+
+class Engine {
+public:
+    // Validates the config and reference (InputError naming the problem), then creates the batch and makes the
+    // initial population, or continues the run Config::resume_from holds.
+    Engine(Backend& backend, const motion::Reference& reference, const Config& config);
+
+    // The last generation bred: 0 after the initial population, the checkpoint's after a resume.
+    std::uint32_t generation() const { return generation_; }
+    // Populations that still breed.
+    std::uint32_t running() const;
+    // Nothing more to breed: generation MI reached, or every population stopped (in one process; ranks of an MPI
+    // job step on to MI, since their peers wait for their migrants).
+    bool done() const;
+
+    // Breeds generation generation() + 1, as the pseudo-code in this file's head says.
+    void step();
+    // One migration step between every problem's islands at the current generation; step() calls it every
+    // period-th generation. Every island takes part, stopped or not, so that all processes agree on the links.
+    void migrate();
+    // Writes the run's state after the current generation to `path` (ga/checkpoint.hpp).
+    void checkpoint(const std::string& path) const;
+    // The trials as they stand: the learnt motions need one download of each problem's best chromosome.
+    Result result() const;
+
+private:
+    struct MigrationPlan;
+
+    const Setting& setting_of(std::uint32_t population) const;
+    std::uint32_t stream_of(std::uint32_t population) const;
+    void set_parameters(float gene_range);
+    void start();
+    void resume(Checkpoint checkpoint);
+    std::vector<std::uint32_t> running_populations() const;
+    void breed(const std::vector<std::uint32_t>& running);
+    void pair(const std::vector<std::uint32_t>& running);
+    MigrationPlan plan_migration() const;
+    void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
+                          std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs);
+    void follow_motion();
+    bool checkpoint_due() const;
+    TrialResult trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const;
+
+    Backend& backend_;
+    const motion::Reference reference_;
+    const Config config_;
+    const std::chrono::steady_clock::time_point started_;
+    std::uint32_t runs_ = 0;            // settings x trials
+    std::uint32_t clusters_ = 0;        // populations of a run: F clustered, 1 whole motion
+    std::uint32_t islands_ = 0;         // islands of each problem in this process
+    std::uint32_t first_island_ = 0;    // the global index of this process's first island
+    std::uint64_t fingerprint_ = 0;
+    std::unique_ptr<Batch> batch_;
+    std::uint32_t generation_ = 0;
+    std::vector<PopulationState> states_;
+    std::vector<std::vector<float>> motion_error_curves_;   // per run, Config::follow_motion_error
+    Result totals_;                     // the counters and the backend's name; trials filled by result()
+    std::vector<ChildRecord> children_;   // this generation's, reused
+    std::vector<float> child_costs_;
+};
+
+}  // namespace pe::ga
