@@ -68,28 +68,6 @@ std::optional<std::uint64_t> parse_count(std::string_view word) {
     return value;
 }
 
-// Lines numbered from 1, without their line ending.
-class LineReader {
-public:
-    explicit LineReader(std::istream& in) : in_(in) {}
-
-    bool next() {
-        if (!std::getline(in_, line_)) return false;
-        ++number_;
-        if (!line_.empty() && line_.back() == '\r') line_.pop_back();
-        return true;
-    }
-    const std::string& text() const { return line_; }
-    std::uint64_t number() const { return number_; }
-    // Where an error at the end of input points: the line after the last one.
-    std::uint64_t end_number() const { return number_ + 1; }
-
-private:
-    std::istream& in_;
-    std::string line_;
-    std::uint64_t number_ = 0;
-};
-
 struct Word {
     std::string text;
     std::uint64_t line = 0;
@@ -99,7 +77,7 @@ struct Word {
 // The whitespace-separated words of the HIERARCHY, each with its line.
 class Words {
 public:
-    explicit Words(LineReader& lines) : lines_(lines) {}
+    explicit Words(TextLines& lines) : lines_(lines) {}
 
     Word next() {
         for (rest_ = skip_blanks(rest_); rest_.empty(); rest_ = skip_blanks(rest_)) {
@@ -108,6 +86,7 @@ public:
         }
         std::size_t length = 0;
         while (length < rest_.size() && !is_blank(rest_[length])) ++length;
+        lines_.check_word(rest_.substr(0, length));
         Word word{std::string(rest_.substr(0, length)), lines_.number(), false};
         rest_.remove_prefix(length);
         return word;
@@ -116,13 +95,13 @@ public:
     std::string_view rest_of_line() const { return skip_blanks(rest_); }
 
 private:
-    LineReader& lines_;
+    TextLines& lines_;
     std::string_view rest_;
 };
 
 class BvhParser {
 public:
-    explicit BvhParser(std::istream& in) : lines_(in), words_(lines_) {}
+    BvhParser(std::istream& in, const TextLimits& limits) : lines_(in, limits), words_(lines_) {}
 
     Clip parse() {
         read_hierarchy();
@@ -270,6 +249,7 @@ private:
                 std::size_t length = 0;
                 while (length < rest.size() && !is_blank(rest[length])) ++length;
                 const std::string_view word = rest.substr(0, length);
+                lines_.check_word(word);
                 if (values == channels)
                     fail(lines_.number(), "MOTION row " + std::to_string(row) + " has more than " +
                                               std::to_string(channels) + " values (one per channel)");
@@ -289,7 +269,7 @@ private:
             fail(lines_.number(), "more MOTION rows than Frames: " + std::to_string(clip_.frame_count));
     }
 
-    LineReader lines_;
+    TextLines lines_;
     Words words_;
     Clip clip_;
     std::set<std::string> names_;
@@ -377,7 +357,34 @@ int Clip::channel_index(std::string_view joint, std::string_view channel) const 
     return -1;
 }
 
-Clip read_bvh(std::istream& in) { return BvhParser(in).parse(); }
+bool TextLines::next() {
+    std::streambuf& source = *in_.rdbuf();
+    line_.clear();
+    bool any = false;
+    for (int c = source.sbumpc(); c != std::char_traits<char>::eof(); c = source.sbumpc()) {
+        any = true;
+        if (++bytes_read_ > limits_.file_bytes)
+            throw InputError("line " + std::to_string(number_ + 1) + ": the input goes on past " +
+                             std::to_string(limits_.file_bytes) + " bytes, the most a motion file may hold");
+        if (c == '\n') break;
+        if (line_.size() == limits_.line_bytes)
+            throw InputError("line " + std::to_string(number_ + 1) + " is longer than " +
+                             std::to_string(limits_.line_bytes) + " bytes, the most a line of a motion file may hold");
+        line_.push_back(char(c));
+    }
+    if (!any) return false;
+    ++number_;
+    if (!line_.empty() && line_.back() == '\r') line_.pop_back();
+    return true;
+}
+
+void TextLines::check_word(std::string_view word) const {
+    if (word.size() > limits_.word_bytes)
+        throw InputError("line " + std::to_string(number_) + ": the word " + shown(word) + " is longer than " +
+                         std::to_string(limits_.word_bytes) + " bytes, the most a name or number may have");
+}
+
+Clip read_bvh(std::istream& in, const TextLimits& limits) { return BvhParser(in, limits).parse(); }
 
 Clip read_bvh_file(const std::string& path) {
     std::error_code error;

@@ -44,7 +44,35 @@ struct Clip {
 inline constexpr std::size_t kMaxBvhJoints = 4096;              // End Sites included
 inline constexpr std::uint64_t kMaxBvhMotionValues = 1ull << 27;   // Frames x channels: 512 MiB of floats
 
-Clip read_bvh(std::istream& in);
+// The caps every text reader (BVH, reference CSV) applies while it reads, so an endless or binary input
+// (/dev/zero, a FIFO) stops with an InputError naming the cap, holding at most one line in memory.
+struct TextLimits {
+    std::size_t line_bytes = std::size_t(1) << 20;    // 1 MiB: a row of 4096 joints x 6 channels at 40 bytes a value
+    std::size_t word_bytes = std::size_t(1) << 10;    // 1 KiB: a name or a number
+    std::uint64_t file_bytes = std::uint64_t(1) << 30;   // 1 GiB: kMaxBvhMotionValues at 8 bytes a value
+};
+
+// Lines numbered from 1, without their line ending (LF or CRLF), within TextLimits.
+class TextLines {
+public:
+    TextLines(std::istream& in, const TextLimits& limits) : in_(in), limits_(limits) {}
+    bool next();
+    const std::string& text() const { return line_; }
+    std::uint64_t number() const { return number_; }
+    // Where an error at the end of input points: the line after the last one.
+    std::uint64_t end_number() const { return number_ + 1; }
+    // A word of the current line over the word cap is an InputError naming the line and the cap.
+    void check_word(std::string_view word) const;
+
+private:
+    std::istream& in_;
+    TextLimits limits_;
+    std::string line_;
+    std::uint64_t number_ = 0;
+    std::uint64_t bytes_read_ = 0;
+};
+
+Clip read_bvh(std::istream& in, const TextLimits& limits = {});
 Clip read_bvh_file(const std::string& path);
 
 // Values are written in the shortest form that reads back to the same float, so read -> write -> read is exact.

@@ -169,16 +169,17 @@ Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Refere
     return clip;
 }
 
-Reference read_reference_csv(std::istream& in) {
+Reference read_reference_csv(std::istream& in, const TextLimits& limits) {
     Reference reference;
-    std::string line;
-    std::uint64_t line_number = 0;
-    while (std::getline(in, line)) {
-        ++line_number;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
+    TextLines lines(in, limits);
+    while (lines.next()) {
+        const std::string& line = lines.text();
         if (line.find_first_not_of(" \t") == std::string::npos) continue;
-        const std::string at = "line " + std::to_string(line_number) + ": ";
+        const std::string at = "line " + std::to_string(lines.number()) + ": ";
         std::vector<std::string> fields = split_fields(line);
+        for (const std::string& field : fields) lines.check_word(field);
+        if (reference.start.size() + reference.values.size() + fields.size() > kMaxBvhMotionValues)
+            throw InputError(at + "more than the " + std::to_string(kMaxBvhMotionValues) + " values a reference may hold");
         if (reference.channels.empty()) {
             for (const std::string& name : fields)
                 if (name.empty()) throw InputError(at + "expected channel names separated by commas, got an empty name");
@@ -196,7 +197,7 @@ Reference read_reference_csv(std::istream& in) {
         }
         if (&row == &reference.values) ++reference.frames;
     }
-    const std::string at_end = "line " + std::to_string(line_number + 1) + ": ";
+    const std::string at_end = "line " + std::to_string(lines.end_number()) + ": ";
     if (reference.channels.empty()) throw InputError(at_end + "expected a header of channel names, got end of input");
     if (reference.frames == 0)
         throw InputError(at_end + "expected " + std::string(reference.start.empty() ? "the start pose and " : "") +

@@ -60,7 +60,8 @@ Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Refere
 //   line 2      the start pose: T numbers
 //   lines 3...  the F frames: T numbers each (at least one frame)
 // LF or CRLF; blank lines are skipped. Errors name the line.
-Reference read_reference_csv(std::istream& in);
+// Within TextLimits, and at most kMaxBvhMotionValues numbers.
+Reference read_reference_csv(std::istream& in, const TextLimits& limits = {});
 Reference read_reference_csv_file(const std::string& path);
 void write_reference_csv(std::ostream& out, const Reference& reference);
 // Temporary name, then rename, as write_bvh_file.
