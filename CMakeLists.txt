@@ -16,6 +16,7 @@ option(POPENGINE_BUILD_BENCH "Build the Google Benchmark suites" ON)
 find_package(Vulkan REQUIRED)   # headers only: the loader is opened at run time, so a machine without it still runs the CPU backend
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)   # the result files (host/cli/json.hpp), and the tests that read them
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # -ffp-contract=off: lavapipe never fuses a multiply and an add, so C++ must not either for the backends to agree
@@ -78,7 +79,7 @@ set_target_properties(popengine_lib PROPERTIES OUTPUT_NAME popengine)
 target_include_directories(popengine_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${SPIRV_DIR})
 target_compile_definitions(popengine_lib PUBLIC VK_NO_PROTOTYPES GLM_FORCE_XYZW_ONLY)
 target_compile_options(popengine_lib PUBLIC ${POPENGINE_CXX_FLAGS})
-target_link_libraries(popengine_lib PUBLIC Vulkan::Headers glm::glm Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(popengine_lib PUBLIC Vulkan::Headers glm::glm nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 
 file(GLOB POPENGINE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
 add_executable(popengine ${POPENGINE_CLI_SOURCES})

@@ -335,55 +335,65 @@ void write_json(const std::string& path, const Machine& machine, const Options& 
                 double triad_bps, const std::vector<ThroughputRow>& throughput, const std::vector<ElapsedRow>& latency,
                 const std::vector<TableRun>& tables, const std::vector<ElapsedRow>& elapsed,
                 const std::vector<float>& ga_curve, const std::vector<double>& ql_curve) {
-    std::ofstream out(path);
-    cli::JsonWriter json(out);
-    json.begin_object();
-    json.key("machine").begin_object();
-    json.field("cpu", machine.cpu).field("cores", machine.cores).field("date_utc", machine.date);
-    json.field("cpu_backend", machine.cpu_backend).field("vulkan_device", machine.vulkan_device);
-    json.field("LP_NUM_THREADS", machine.lp_num_threads).field("repeats", options.repeats).field("quick", options.quick);
-    json.end_object();
-    json.key("bandwidth").begin_object();
-    json.field("array_bytes", 1u << 30).field("threads", 2).field("read_bytes_per_second", read_bps);
-    json.field("triad_bytes_per_second", triad_bps).end_object();
-    json.key("throughput").begin_array();
+    cli::Json json;
+    json["machine"] = {{"cpu", machine.cpu},
+                       {"cores", machine.cores},
+                       {"date_utc", machine.date},
+                       {"cpu_backend", machine.cpu_backend},
+                       {"vulkan_device", machine.vulkan_device},
+                       {"LP_NUM_THREADS", machine.lp_num_threads},
+                       {"repeats", options.repeats},
+                       {"quick", options.quick}};
+    json["bandwidth"] = {{"array_bytes", 1u << 30},
+                         {"threads", 2},
+                         {"read_bytes_per_second", read_bps},
+                         {"triad_bytes_per_second", triad_bps}};
+    json["throughput"] = cli::Json::array();
     for (const ThroughputRow& row : throughput) {
-        json.begin_object().field("population", row.population).field("genes", 150);
-        json.key("engines").begin_array();
+        cli::Json engines = cli::Json::array();
         for (const auto& [engine, rate] : row.loop_rate) {
-            json.begin_object().field("engine", engine).field("loop_evaluations_per_second", rate);
-            if (row.run_rate.count(engine)) json.field("run_evaluations_per_second", row.run_rate.at(engine));
-            json.field("generations", row.generations.at(engine)).field("repeats", row.repeats.at(engine)).end_object();
+            cli::Json entry = {{"engine", engine}, {"loop_evaluations_per_second", rate}};
+            if (row.run_rate.count(engine)) entry["run_evaluations_per_second"] = row.run_rate.at(engine);
+            entry["generations"] = row.generations.at(engine);
+            entry["repeats"] = row.repeats.at(engine);
+            engines.push_back(entry);
         }
-        for (const auto& [engine, why] : row.skipped) json.begin_object().field("engine", engine).field("skipped", why).end_object();
-        json.end_array().end_object();
+        for (const auto& [engine, why] : row.skipped) engines.push_back({{"engine", engine}, {"skipped", why}});
+        json["throughput"].push_back({{"population", row.population}, {"genes", 150}, {"engines", engines}});
     }
-    json.end_array();
-    json.key("single_run_latency").begin_array();
+    json["single_run_latency"] = cli::Json::array();
     for (const ElapsedRow& row : latency) {
-        json.begin_object().field("run", row.parameters).field("backend", row.backend).field("milliseconds", row.milliseconds).end_object();
+        json["single_run_latency"].push_back(
+            {{"run", row.parameters}, {"backend", row.backend}, {"milliseconds", row.milliseconds}});
     }
-    json.end_array();
-    json.key("tables").begin_array();
+    json["tables"] = cli::Json::array();
     for (const TableRun& run : tables) {
-        json.begin_object().field("table", run.table).field("backend", run.backend).field("layout", ga::to_string(run.layout));
-        json.field("seconds", run.seconds).field("evaluations", run.evaluations);
-        json.key("settings").begin_array();
+        cli::Json settings = cli::Json::array();
         for (const ga::SettingSummary& s : run.summaries) {
-            json.begin_object().field("pairing", ga::to_string(s.setting.pairing)).field("mating", ga::to_string(s.setting.mating));
-            json.field("steps", s.steps).field("cost", s.cost).field("motion_error", s.motion_error).end_object();
+            settings.push_back({{"pairing", ga::to_string(s.setting.pairing)},
+                                {"mating", ga::to_string(s.setting.mating)},
+                                {"steps", s.steps},
+                                {"cost", s.cost},
+                                {"motion_error", s.motion_error}});
         }
-        json.end_array().end_object();
+        json["tables"].push_back({{"table", run.table},
+                                  {"backend", run.backend},
+                                  {"layout", ga::to_string(run.layout)},
+                                  {"seconds", run.seconds},
+                                  {"evaluations", run.evaluations},
+                                  {"settings", settings}});
     }
-    json.end_array();
-    json.key("table4").begin_array();
+    json["table4"] = cli::Json::array();
     for (const ElapsedRow& row : elapsed) {
-        json.begin_object().field("method", row.method).field("parameters", row.parameters).field("backend", row.backend);
-        json.field("milliseconds", row.milliseconds).field("paper_milliseconds", row.paper_milliseconds).end_object();
+        json["table4"].push_back({{"method", row.method},
+                                  {"parameters", row.parameters},
+                                  {"backend", row.backend},
+                                  {"milliseconds", row.milliseconds},
+                                  {"paper_milliseconds", row.paper_milliseconds}});
     }
-    json.end_array();
-    json.key("figure8").begin_object().field("ga_motion_error", ga_curve).field("ql_error_mean", ql_curve).end_object();
-    json.end_object();
+    json["figure8"] = {{"ga_motion_error", cli::exact_floats(ga_curve)}, {"ql_error_mean", ql_curve}};
+    std::ofstream out(path);
+    cli::write_json(out, json);
     if (!out) throw ResourceError("popengine_experiments: cannot write " + path);
 }
 

@@ -9,7 +9,7 @@ set -euo pipefail
 packages=(
   cmake g++ make pkg-config
   libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers
-  glslang-tools libglm-dev
+  glslang-tools libglm-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 for group in "$@"; do

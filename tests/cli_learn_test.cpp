@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstdlib>
 #include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "test_support.hpp"
 
@@ -38,6 +41,7 @@ TEST(CliLearn, AFailedRunLeavesTheExistingResultsAlone) {
     pe::test::TemporaryFolder folder("learn_keep");
     const fs::path out = folder.path() / "results";
     fs::create_directories(out);
+    std::ofstream(out / ".popengine-results") << "";   // an earlier run's folder, which learn may replace
     std::ofstream(out / "earlier.txt") << "an earlier run's results";
     const fs::path broken = folder.path() / "broken.bvh";
     std::ofstream(broken) << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n";
@@ -68,10 +72,32 @@ TEST(CliGa, PrintsThePapersTableAndWritesJson) {
     for (const char* pairing : {"top-bottom", "random", "rank-weighted", "cost-weighted", "tournament"}) {
         EXPECT_NE(run.output.find(pairing), std::string::npos) << pairing;
     }
-    std::ifstream in(json);
-    const std::string text((std::istreambuf_iterator<char>(in)), {});
-    EXPECT_NE(text.find("\"settings\": ["), std::string::npos);
-    EXPECT_NE(text.find("\"layout\": \"clustered\""), std::string::npos);
+    const nlohmann::json parsed = nlohmann::json::parse(std::ifstream(json));
+    EXPECT_EQ(parsed.at("config").at("layout"), "clustered");
+    EXPECT_EQ(parsed.at("config").at("population"), 16);
+    ASSERT_EQ(parsed.at("settings").size(), 5u);   // every pairing with blend
+    EXPECT_EQ(parsed.at("trials").size(), 10u);    // two trials of each
+    for (const nlohmann::json& trial : parsed.at("trials")) EXPECT_EQ(trial.at("cost_curve").size(), 4u) << trial;
+}
+
+// summary.json's GA curve and error_per_iteration.csv's hold the same floats: the JSON's must read back to
+// exactly the float the CSV (9 significant digits, enough for any float) holds.
+TEST(CliLearn, SummaryJsonNumbersReadBackExactly) {
+    pe::test::TemporaryFolder folder("learn_json");
+    const fs::path out = folder.path() / "results";
+    ASSERT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --out " + out.string()).exit_code, 0);
+    const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    EXPECT_EQ(summary.at("frames"), 25);
+    EXPECT_EQ(summary.at("ga").at("population"), 16);
+    const nlohmann::json& curve = summary.at("ga").at("motion_error_curve");
+    std::ifstream csv(out / "error_per_iteration.csv");
+    std::string line;
+    std::getline(csv, line);   // the header
+    for (std::size_t i = 0; i < curve.size(); ++i) {
+        ASSERT_TRUE(std::getline(csv, line));
+        const std::string after_iteration = line.substr(line.find(',') + 1);   // ga_motion_error,ql...
+        EXPECT_EQ(float(curve[i].get<double>()), std::strtof(after_iteration.c_str(), nullptr)) << "iteration " << i;
+    }
 }
 
 TEST(CliGa, UnknownStrategiesAndImpossibleValuesExitTwoAndWriteNothing) {

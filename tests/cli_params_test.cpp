@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -54,7 +56,7 @@ const std::vector<BadValue> kBadValues = {
     {"ga", "layout", "spiral", ""},
     {"ga", "cost", "mse", ""},
     {"ga", "seed", "-1", ""},
-    {"ga", "seed", "1e3", ""},
+    {"ga", "seed", "1e-3", ""},           // not a whole number (1e3 is one)
     {"ga", "checkpoint-every", "0", ""},
     {"ga", "checkpoint", "/nonexistent/run.ckpt", ""},
     {"ga", "resume", "/nonexistent/run.ckpt", ""},
@@ -122,5 +124,20 @@ std::string case_name(const testing::TestParamInfo<BadValue>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(CliParams, BadFlagValue, testing::ValuesIn(kBadValues), case_name);
+
+// --help prints ranges as 1e+08; an integer flag takes a whole number written that way.
+TEST(CliParams, IntegerFlagsTakeWholeNumbersInExponentForm) {
+    const fs::path folder = fs::temp_directory_path() / ("popengine_cli_exponent_" + std::to_string(::getpid()));
+    fs::create_directories(folder);
+    const std::string command = std::string(POPENGINE_CLI) + " ga --backend cpu --population 1e2 --mi 2.0e0 --seed 1.5e1 --out " +
+                                (folder / "ga.json").string() + " >/dev/null 2>&1";
+    const int status = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+    const nlohmann::json config = nlohmann::json::parse(std::ifstream(folder / "ga.json")).at("config");
+    EXPECT_EQ(config.at("population"), 100);
+    EXPECT_EQ(config.at("max_generations"), 2);
+    EXPECT_EQ(config.at("seed"), 15);
+    fs::remove_all(folder);
+}
 
 }  // namespace

@@ -62,6 +62,13 @@ LoadedReference load_reference(const Flags& flags) {
     return loaded;
 }
 
+std::vector<outputs::NamedPath> reference_inputs(const Flags& flags) {
+    std::vector<outputs::NamedPath> inputs;
+    for (const char* flag : {"bvh", "reference-csv"})
+        if (flags.given(flag)) inputs.push_back({std::string("--") + flag, flags.text(flag)});
+    return inputs;
+}
+
 std::unique_ptr<Backend> backend_from(const Flags& flags) {
     BackendOptions options;
     options.choice = parse_backend_choice(flags.text("backend"));

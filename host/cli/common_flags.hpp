@@ -5,6 +5,7 @@
 
 #include "backend.hpp"
 #include "cli/flags.hpp"
+#include "cli/output_paths.hpp"
 #include "motion/bvh.hpp"
 #include "motion/reference.hpp"
 
@@ -21,6 +22,8 @@ struct LoadedReference {
     std::string source;   // the file name, for the summary
 };
 LoadedReference load_reference(const Flags& flags);
+// The files load_reference reads (--bvh, --reference-csv) as given, for comparing with the outputs.
+std::vector<outputs::NamedPath> reference_inputs(const Flags& flags);
 
 std::unique_ptr<Backend> backend_from(const Flags& flags);
 

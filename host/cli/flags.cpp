@@ -15,16 +15,23 @@ std::string format_bound(double value) {
     return out.str();
 }
 
-bool parse_integer(const std::string& text, std::int64_t& value) {
-    const char* end = text.data() + text.size();
-    auto [ptr, error] = std::from_chars(text.data(), end, value);
-    return error == std::errc() && ptr == end;
-}
-
 bool parse_real(const std::string& text, double& value) {
     const char* end = text.data() + text.size();
     auto [ptr, error] = std::from_chars(text.data(), end, value);
     return error == std::errc() && ptr == end && std::isfinite(value);
+}
+
+// Digits, or a whole number in the form --help prints ranges in (1e8, 1e+08, 2.5e3): a double holds every
+// integer up to 2^53 exactly, so up to there the written number and the parsed one are the same.
+bool parse_integer(const std::string& text, std::int64_t& value) {
+    const char* end = text.data() + text.size();
+    auto [ptr, error] = std::from_chars(text.data(), end, value);
+    if (error == std::errc() && ptr == end) return true;
+    constexpr double kExactLimit = 9007199254740992.0;   // 2^53
+    double real = 0;
+    if (!parse_real(text, real) || real != std::floor(real) || std::fabs(real) > kExactLimit) return false;
+    value = std::int64_t(real);
+    return true;
 }
 
 }  // namespace

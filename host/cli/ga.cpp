@@ -9,6 +9,7 @@
 #include "cli/commands.hpp"
 #include "cli/common_flags.hpp"
 #include "cli/ga_output.hpp"
+#include "cli/output_paths.hpp"
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bvh.hpp"
@@ -68,6 +69,27 @@ std::vector<Value> parse_list(const Flags& flags, const std::string& flag, const
     }
     if (values.empty()) throw InputError("popengine ga: --" + flag + " lists no value");
     return values;
+}
+
+// Every path is checked before any work, so a typo costs no run and no output lands on an input or another
+// output. `out`, `checkpoint` and `resume` are the names this process uses (per rank under --mpi).
+void check_ga_paths(const Flags& flags, const std::string& out, const std::string& checkpoint, const std::string& resume) {
+    std::vector<outputs::NamedPath> inputs = reference_inputs(flags);
+    if (!resume.empty()) {
+        if (!std::filesystem::is_regular_file(resume)) throw InputError("popengine ga: --resume " + resume + ": no such file");
+        // Resuming from the checkpoint being written continues it; any other checkpoint is an input to keep.
+        if (checkpoint.empty() || outputs::resolved(resume) != outputs::resolved(checkpoint))
+            inputs.push_back({"--resume", resume});
+    }
+    std::vector<outputs::OutputPath> files = {{{"--out", out}}};
+    if (!checkpoint.empty()) files.push_back({{"--checkpoint", checkpoint}});
+    outputs::check_paths("ga", inputs, files);
+    for (const outputs::OutputPath& file : files) {
+        outputs::check_output_file("ga", file.named);
+        outputs::sweep_stale_temporaries(file.named.path);
+        outputs::SignalCleanup::instance().add_output_file(file.named.path);
+    }
+    if (!checkpoint.empty()) outputs::SignalCleanup::instance().add_checkpoint(checkpoint, flags.text("checkpoint"));
 }
 
 }  // namespace
@@ -140,33 +162,26 @@ int run_ga(int argc, char** argv) {
     ga::Config config = ga_config_from(flags);
     std::unique_ptr<ga::MigrantExchange> exchange;
     std::string out = flags.text("out");
+    std::string checkpoint = flags.given("checkpoint") ? flags.text("checkpoint") : "";
+    std::string resume = flags.given("resume") ? flags.text("resume") : "";
     if (flags.toggle("mpi")) {
 #if POPENGINE_HAVE_MPI
         exchange = std::make_unique<mpi::MpiExchange>();
         config.exchange = exchange.get();
-        std::filesystem::path path = out;
-        out = (path.parent_path() / (path.stem().string() + ".rank" + std::to_string(exchange->rank()) +
-                                     path.extension().string())).string();
+        const std::string rank = ".rank" + std::to_string(exchange->rank());
+        const std::filesystem::path path = out;
+        out = (path.parent_path() / (path.stem().string() + rank + path.extension().string())).string();
+        // A checkpoint holds its rank's islands (its fingerprint names the rank): each rank writes and resumes F.rankR.
+        if (!checkpoint.empty()) checkpoint += rank;
+        if (!resume.empty()) resume += rank;
 #else
         throw InputError("popengine ga: --mpi: this popengine was built without MPI (scripts/install-mpi-deps.sh, then rebuild)");
 #endif
     }
-    // Every path is checked before any work, so a typo costs no run.
-    auto check_folder = [&](const std::string& flag) {
-        const std::filesystem::path folder = std::filesystem::absolute(flags.text(flag)).parent_path();
-        if (!std::filesystem::is_directory(folder)) {
-            throw InputError("popengine ga: --" + flag + " " + flags.text(flag) + ": the folder " + folder.string() +
-                             " does not exist");
-        }
-    };
-    check_folder("out");
-    if (flags.given("checkpoint")) check_folder("checkpoint");
-    if (flags.given("resume") && !std::filesystem::is_regular_file(flags.text("resume"))) {
-        throw InputError("popengine ga: --resume " + flags.text("resume") + ": no such file");
-    }
-    if (flags.given("checkpoint")) config.checkpoint_path = flags.text("checkpoint");
+    check_ga_paths(flags, out, checkpoint, resume);
+    config.checkpoint_path = checkpoint;
     config.checkpoint_every = std::uint32_t(flags.integer("checkpoint-every"));
-    if (flags.given("resume")) config.resume_from = flags.text("resume");
+    config.resume_from = resume;
     config.validate();
     const LoadedReference loaded = load_reference(flags);
     auto backend = backend_from(flags);
@@ -187,7 +202,7 @@ int run_ga(int argc, char** argv) {
             if (!config.checkpoint_path.empty() && std::filesystem::exists(config.checkpoint_path) && ours) {
                 std::cerr << "popengine ga: the run stopped; " << config.checkpoint_path
                           << " holds its last checkpoint: continue with the same flags and --resume "
-                          << config.checkpoint_path << "\n";
+                          << flags.text("checkpoint") << "\n";
             }
             throw;
         }

@@ -25,49 +25,56 @@ void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Resul
 
 void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
                    const std::string& reference_source, const std::string& device) {
-    motion::write_file_atomically(path, [&](std::ostream& out) {
-        out << std::setprecision(7);
-        JsonWriter json(out);
-        json.begin_object();
-        json.key("config").begin_object();
-        json.field("population", config.population).field("keep_fraction", config.keep_fraction);
-        json.field("oversample", config.oversample).field("trials", config.trials);
-        json.key("blend_rate");
-        if (config.blend_rate < 0) json.value("per-gene");
-        else json.value(config.blend_rate);
-        json.field("mutation_rate", config.mutation_rate).field("tournament_size", config.tournament_size);
-        json.field("acceptable_cost", config.acceptable_cost).field("max_generations", config.max_generations);
-        json.field("layout", ga::to_string(config.layout)).field("cost", to_string(config.cost));
-        json.field("seed", config.seed).field("reference", reference_source);
-        json.field("islands", config.islands.islands).field("topology", ga::to_string(config.islands.topology));
-        json.field("replacement", ga::to_string(config.islands.replacement));
-        json.field("migration_period", config.islands.period).field("migrants", config.islands.migrants);
-        json.end_object();
-        json.field("backend", result.backend).field("device", device).field("seconds", result.seconds);
-        json.field("evaluations", result.evaluations);
-        json.field("bytes_to_backend", result.bytes_to_backend).field("bytes_from_backend", result.bytes_from_backend);
-        json.field("migrants_moved", result.migrants_moved).field("migrants_sent", result.migrants_sent);
-        json.field("migrants_received", result.migrants_received);
-        json.key("settings").begin_array();
-        for (const ga::SettingSummary& s : ga::summarize(result, config)) {
-            json.begin_object();
-            json.field("pairing", ga::to_string(s.setting.pairing)).field("mating", ga::to_string(s.setting.mating));
-            json.field("steps", s.steps).field("cost", s.cost).field("motion_error", s.motion_error);
-            json.field("cost_curve", s.cost_curve);
-            json.end_object();
-        }
-        json.end_array();
-        json.key("trials").begin_array();
-        for (const ga::TrialResult& t : result.trials) {
-            json.begin_object();
-            json.field("pairing", ga::to_string(t.setting.pairing)).field("mating", ga::to_string(t.setting.mating));
-            json.field("trial", t.trial).field("steps", t.steps).field("cost", t.cost);
-            json.field("motion_error", t.motion_error).field("cost_curve", t.cost_curve);
-            json.end_object();
-        }
-        json.end_array();
-        json.end_object();
-    });
+    Json json;
+    json["config"] = {
+        {"population", config.population},
+        {"keep_fraction", config.keep_fraction},
+        {"oversample", config.oversample},
+        {"trials", config.trials},
+        {"blend_rate", config.blend_rate < 0 ? Json("per-gene") : Json(exact_float(config.blend_rate))},
+        {"mutation_rate", config.mutation_rate},
+        {"tournament_size", config.tournament_size},
+        {"acceptable_cost", config.acceptable_cost},
+        {"max_generations", config.max_generations},
+        {"layout", ga::to_string(config.layout)},
+        {"cost", to_string(config.cost)},
+        {"seed", config.seed},
+        {"reference", reference_source},
+        {"islands", config.islands.islands},
+        {"topology", ga::to_string(config.islands.topology)},
+        {"replacement", ga::to_string(config.islands.replacement)},
+        {"migration_period", config.islands.period},
+        {"migrants", config.islands.migrants},
+    };
+    json["backend"] = result.backend;
+    json["device"] = device;
+    json["seconds"] = result.seconds;
+    json["evaluations"] = result.evaluations;
+    json["bytes_to_backend"] = result.bytes_to_backend;
+    json["bytes_from_backend"] = result.bytes_from_backend;
+    json["migrants_moved"] = result.migrants_moved;
+    json["migrants_sent"] = result.migrants_sent;
+    json["migrants_received"] = result.migrants_received;
+    json["settings"] = Json::array();
+    for (const ga::SettingSummary& s : ga::summarize(result, config)) {
+        json["settings"].push_back({{"pairing", ga::to_string(s.setting.pairing)},
+                                    {"mating", ga::to_string(s.setting.mating)},
+                                    {"steps", s.steps},
+                                    {"cost", s.cost},
+                                    {"motion_error", s.motion_error},
+                                    {"cost_curve", s.cost_curve}});
+    }
+    json["trials"] = Json::array();
+    for (const ga::TrialResult& t : result.trials) {
+        json["trials"].push_back({{"pairing", ga::to_string(t.setting.pairing)},
+                                  {"mating", ga::to_string(t.setting.mating)},
+                                  {"trial", t.trial},
+                                  {"steps", t.steps},
+                                  {"cost", exact_float(t.cost)},
+                                  {"motion_error", exact_float(t.motion_error)},
+                                  {"cost_curve", exact_floats(t.cost_curve)}});
+    }
+    motion::write_file_atomically(path, [&](std::ostream& out) { write_json(out, json); });
 }
 
 }  // namespace pe::cli

@@ -3,7 +3,6 @@
 // error per iteration (the paper's Figure 8) as CSV and SVG, a filmstrip of the skeletons, and a summary.
 #include <unistd.h>
 
-#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -14,6 +13,7 @@
 #include "cli/common_flags.hpp"
 #include "cli/ga_output.hpp"
 #include "cli/json.hpp"
+#include "cli/output_paths.hpp"
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bvh.hpp"
@@ -22,8 +22,6 @@
 
 namespace pe::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 // Progress on one redrawn line where stderr is a terminal, plain lines otherwise.
 class ProgressBar {
@@ -44,44 +42,6 @@ private:
     bool terminal_;
 };
 
-// The results are written into a fresh folder beside the target, then swapped in whole: an existing results
-// folder is never left half-overwritten, and an unwritable place fails before any learning.
-class ResultsFolder {
-public:
-    explicit ResultsFolder(fs::path target) : target_(std::move(target)) {
-        staging_ = target_;
-        staging_ += ".partial-" + std::to_string(getpid());
-        std::error_code error;
-        fs::remove_all(staging_, error);
-        fs::create_directories(staging_, error);
-        if (error) throw InputError("popengine learn: cannot create the results folder beside " + target_.string() + ": " + error.message());
-    }
-    ~ResultsFolder() {
-        std::error_code ignored;
-        if (!committed_) fs::remove_all(staging_, ignored);
-    }
-    std::string file(const std::string& name) const { return (staging_ / name).string(); }
-    void commit() {
-        fs::path previous = target_;
-        previous += ".previous-" + std::to_string(getpid());
-        std::error_code error;
-        const bool existed = fs::exists(target_);
-        if (existed) fs::rename(target_, previous, error);
-        if (!error) fs::rename(staging_, target_, error);
-        if (error) {
-            throw InputError("popengine learn: could not move the results into " + target_.string() + ": " + error.message() +
-                             " (they are in " + staging_.string() + ")");
-        }
-        committed_ = true;
-        if (existed) fs::remove_all(previous, error);
-    }
-
-private:
-    fs::path target_;
-    fs::path staging_;
-    bool committed_ = false;
-};
-
 void write_text(const std::string& path, const std::string& text) {
     motion::write_file_atomically(path, [&](std::ostream& out) { out << text; });
 }
@@ -98,7 +58,7 @@ std::vector<Flag> learn_flags() {
         {"ql-characters", Kind::integer, "100", "QL: characters learning at once (the best one is reported)", 1, 1e8},
         {"ql-iterations", Kind::integer, "20", "QL: iterations (the paper: 20)", 1, 1e6},
         {"ql-steps", Kind::integer, "40", "QL: steps per iteration (the paper: 20 or 40)", 1, 1e6},
-        {"out", Kind::text, "results", "the results folder (replaced whole when the run succeeds)"},
+        {"out", Kind::text, "results", "the results folder, replaced whole when the run succeeds (only a new, empty or earlier results folder)"},
     };
 }
 
@@ -121,9 +81,12 @@ int run_learn(int argc, char** argv) {
     ql_config.seed = ga_config.seed;
     ql_config.validate();
 
+    // Before any work: the results folder neither is nor holds an input, and popengine may replace it.
+    const outputs::NamedPath out{"--out", flags.text("out")};
+    outputs::check_paths("learn", reference_inputs(flags), {{out, true}});
+    outputs::ResultsFolder folder("learn", out);
     const LoadedReference loaded = load_reference(flags);
     const motion::Reference& reference = loaded.reference;
-    ResultsFolder folder(flags.text("out"));
     auto backend = backend_from(flags);
     std::cout << "reference " << loaded.source << ": " << reference.frames << " frames x " << reference.transforms()
               << " transformations; backend " << backend->name() << " (" << backend->device_description() << ")\n";
@@ -208,29 +171,38 @@ int run_learn(int argc, char** argv) {
 
     const double ga_error = ga_trial.motion_error;
     const double ql_error = mean_abs_difference(ql_motion, reference);
-    motion::write_file_atomically(folder.file("summary.json"), [&](std::ostream& out) {
-        out << std::setprecision(7);
-        JsonWriter json(out);
-        json.begin_object();
-        json.field("reference", loaded.source).field("frames", reference.frames).field("channels", reference.channels);
-        json.field("backend", backend->name()).field("device", backend->device_description());
-        json.key("ga").begin_object();
-        json.field("pairing", ga::to_string(ga_trial.setting.pairing)).field("mating", ga::to_string(ga_trial.setting.mating));
-        json.field("layout", ga::to_string(ga_config.layout)).field("population", ga_config.population);
-        json.field("max_generations", ga_config.max_generations).field("acceptable_cost", ga_config.acceptable_cost);
-        json.field("steps", ga_trial.steps).field("cost", ga_trial.cost).field("motion_error", ga_error);
-        json.field("seconds", ga_result.seconds).field("evaluations", ga_result.evaluations);
-        json.field("motion_error_curve", ga_trial.motion_error_curve);
-        json.end_object();
-        json.key("ql").begin_object();
-        json.field("characters", ql_config.characters).field("iterations", ql_config.iterations).field("steps", ql_config.steps);
-        json.field("best_character", ql_result.best_character).field("motion_error", ql_error);
-        json.field("seconds", ql_result.learn_seconds).field("q_updates", ql_result.q_updates);
-        json.field("error_mean", ql_result.error_mean);
-        json.end_object();
-        json.field("files", written);
-        json.end_object();
-    });
+    Json summary;
+    summary["reference"] = loaded.source;
+    summary["frames"] = reference.frames;
+    summary["channels"] = reference.channels;
+    summary["backend"] = backend->name();
+    summary["device"] = backend->device_description();
+    summary["ga"] = {
+        {"pairing", ga::to_string(ga_trial.setting.pairing)},
+        {"mating", ga::to_string(ga_trial.setting.mating)},
+        {"layout", ga::to_string(ga_config.layout)},
+        {"population", ga_config.population},
+        {"max_generations", ga_config.max_generations},
+        {"acceptable_cost", ga_config.acceptable_cost},
+        {"steps", ga_trial.steps},
+        {"cost", exact_float(ga_trial.cost)},
+        {"motion_error", exact_float(ga_trial.motion_error)},
+        {"seconds", ga_result.seconds},
+        {"evaluations", ga_result.evaluations},
+        {"motion_error_curve", exact_floats(ga_trial.motion_error_curve)},
+    };
+    summary["ql"] = {
+        {"characters", ql_config.characters},
+        {"iterations", ql_config.iterations},
+        {"steps", ql_config.steps},
+        {"best_character", ql_result.best_character},
+        {"motion_error", ql_error},
+        {"seconds", ql_result.learn_seconds},
+        {"q_updates", ql_result.q_updates},
+        {"error_mean", ql_result.error_mean},
+    };
+    summary["files"] = written;
+    motion::write_file_atomically(folder.file("summary.json"), [&](std::ostream& out) { write_json(out, summary); });
     written.push_back("summary.json");
     folder.commit();
 

@@ -1,14 +1,21 @@
 // popengine's command line: one subcommand per job, each with a table of flags (cli/flags.hpp).
+#include <atomic>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <map>
+#include <new>
 #include <string>
 
 #include "cli/commands.hpp"
+#include "cli/output_paths.hpp"
 #include "errors.hpp"
 #include "vulkan/context.hpp"
 
 namespace {
+
+// The size of the last allocation that failed, for the out-of-memory message: std::bad_alloc does not say.
+std::atomic<std::size_t> failed_allocation_bytes{0};
 
 const std::map<std::string, std::pair<int (*)(int, char**), const char*>> kCommands = {
     {"devices", {pe::cli::run_devices, "list the Vulkan devices popengine sees, with the limits that matter"}},
@@ -25,7 +32,25 @@ void print_usage(std::ostream& out) {
 
 }  // namespace
 
+// The replaceable global allocation functions, as the default ones but remembering a failed size; the array,
+// nothrow and aligned forms of the standard library call these or free() as the defaults do.
+void* operator new(std::size_t bytes) {
+    for (;;) {
+        if (void* memory = std::malloc(bytes ? bytes : 1)) return memory;
+        if (std::new_handler handler = std::get_new_handler()) {
+            handler();
+            continue;
+        }
+        failed_allocation_bytes = bytes;
+        throw std::bad_alloc();
+    }
+}
+void operator delete(void* memory) noexcept { std::free(memory); }
+void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
+
 int main(int argc, char** argv) {
+    // First, before any thread exists: SIGINT and SIGTERM remove the run's temporaries (cli/output_paths.hpp).
+    pe::cli::outputs::SignalCleanup::instance().install();
     if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
         print_usage(argc < 2 ? std::cerr : std::cout);
         return argc < 2 ? 2 : 0;
@@ -37,12 +62,16 @@ int main(int argc, char** argv) {
         return 2;
     }
     try {
-        return command->second.first(argc, argv);
+        return pe::vk::exit_status_after_validation(command->second.first(argc, argv));
     } catch (const pe::InputError& error) {
         std::cerr << error.what() << "\n";
         return 2;
     } catch (const pe::ResourceError& error) {
         std::cerr << "popengine: " << error.what() << "\n";
+        return 3;
+    } catch (const std::bad_alloc&) {
+        std::cerr << "popengine: out of memory: an allocation of " << failed_allocation_bytes.load()
+                  << " bytes failed (std::bad_alloc); give smaller work or a machine with more memory\n";
         return 3;
     } catch (const pe::vk::Error& error) {
         std::cerr << "popengine: " << error.what() << "\n";

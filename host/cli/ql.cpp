@@ -3,11 +3,13 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 
 #include "backend.hpp"
 #include "cli/commands.hpp"
 #include "cli/common_flags.hpp"
 #include "cli/flags.hpp"
+#include "cli/output_paths.hpp"
 #include "errors.hpp"
 #include "motion/bvh.hpp"
 #include "ql/ql.hpp"
@@ -69,7 +71,7 @@ int run_ql(int argc, char** argv) {
                     {"rotation-actions", Kind::integer, "40", "actions of every other channel", 2, 1e6},
                     {"seed", Kind::integer, "1", "seed of the exploration's random numbers", 0, 9.2e18},
                     {"synthetic", Kind::toggle, "", "learn a synthetic walk of --frames frames instead of motion capture"},
-                    {"out", Kind::text, "", "folder for errors.csv and greedy_motion.csv (and q_tables.csv)"},
+                    {"out", Kind::text, "", "results folder for errors.csv and greedy_motion.csv (and q_tables.csv), replaced whole"},
                     {"q-tables", Kind::toggle, "", "also write every learner's final Q table to q_tables.csv"},
                 }, reference_flags(), backend_flags()));
     flags.parse(argc, argv, 2);
@@ -92,6 +94,13 @@ int run_ql(int argc, char** argv) {
     config.keep_q_tables = flags.toggle("q-tables");
     config.validate();   // before the reference is read and a device is opened
 
+    // The results folder is checked and staged before any work, and swapped in whole after it.
+    std::optional<outputs::ResultsFolder> folder;
+    if (flags.given("out")) {
+        const outputs::NamedPath out{"--out", flags.text("out")};
+        outputs::check_paths("ql", reference_inputs(flags), {{out, true}});
+        folder.emplace("ql", out);
+    }
     std::string source;
     const motion::Reference reference = reference_from(flags, source);
     std::unique_ptr<Backend> backend = backend_from(flags);
@@ -109,14 +118,12 @@ int run_ql(int argc, char** argv) {
               << result.error_min.back() << " max " << result.error_max.back() << "; best character "
               << result.best_character << "\n";
 
-    if (flags.given("out")) {
+    if (folder) {
+        write_error_curves(folder->file("errors.csv"), result);
+        motion::write_reference_csv_file(folder->file("greedy_motion.csv"), result.motion(reference, result.best_character));
+        if (config.keep_q_tables) write_q_tables(folder->file("q_tables.csv"), result);
+        folder->commit();
         const std::filesystem::path out = flags.text("out");
-        std::error_code error;
-        std::filesystem::create_directories(out, error);
-        if (error) throw InputError("popengine ql: --out " + out.string() + ": " + error.message());
-        write_error_curves((out / "errors.csv").string(), result);
-        motion::write_reference_csv_file((out / "greedy_motion.csv").string(), result.motion(reference, result.best_character));
-        if (config.keep_q_tables) write_q_tables((out / "q_tables.csv").string(), result);
         std::cout << "wrote " << (out / "errors.csv").string() << ", " << (out / "greedy_motion.csv").string()
                   << (config.keep_q_tables ? ", " + (out / "q_tables.csv").string() : "") << "\n";
     }
