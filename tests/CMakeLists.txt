@@ -39,6 +39,13 @@ if(TARGET popengine_mpi)
   set_tests_properties(MpiGa.IslandsOverTwoRanksAreDeterministic PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 120
     FAIL_REGULAR_EXPRESSION " 0 received")   # migrants must arrive on both ranks
+  # Each rank checkpoints and resumes its own islands (--checkpoint F writes F.rankR), to the same digests.
+  add_test(NAME MpiGa.EachRankResumesFromItsOwnCheckpoint COMMAND ${CMAKE_COMMAND} -DK=10
+           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/mpi_resume -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi_resume_check.cmake --
+           ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe --allow-run-as-root $<TARGET_FILE:popengine>
+           ga --islands 4 --mpi --backend cpu --seed 7 --ac 0 --migration-period 5 --migrants 2)
+  set_tests_properties(MpiGa.EachRankResumesFromItsOwnCheckpoint PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 120)
   # Only the dead-rank job gets a short timeout: on a loaded machine healthy ranks may start seconds apart.
   set_tests_properties(MpiExchange.TwoRanks PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" TIMEOUT 120)
