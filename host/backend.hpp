@@ -10,11 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "backend_ql.hpp"
 #include "batch.hpp"
-
-namespace pe::vk {
-class Context;
-}
 
 namespace pe {
 
@@ -79,6 +76,16 @@ private:
     Targets targets_;
 };
 
+// The limits that shape a backend's work, for callers that size batches to fit (tests, benchmarks). On the CPU
+// backend only memory bounds anything: the others are the largest values their types hold.
+struct BackendLimits {
+    std::uint64_t max_binding_bytes = 0;      // one storage binding (Vulkan: maxStorageBufferRange)
+    std::uint32_t max_workgroups = 0;         // of one dispatch (Vulkan: maxComputeWorkGroupCount[0])
+    std::uint64_t binding_alignment = 0;      // of a binding's offset (Vulkan: minStorageBufferOffsetAlignment)
+    std::uint64_t max_allocation_bytes = 0;   // one buffer (Vulkan: maxMemoryAllocationSize)
+    std::uint64_t memory_bytes = 0;           // Vulkan: the largest device-local heap; CPU: available host memory
+};
+
 class Backend {
 public:
     virtual ~Backend() = default;
@@ -86,8 +93,8 @@ public:
     virtual std::string device_description() const = 0;  // what runs the kernels
     // Every core, for host-side work (sorting, pairing) and, on the CPU backend, for the kernels.
     virtual ThreadPool& threads() = 0;
-    // The device, for algorithms that record their own dispatches; null on the CPU backend.
-    virtual vk::Context* vulkan_context() { return nullptr; }
+    // What bounds the work this backend takes at once.
+    virtual BackendLimits limits() const = 0;
 
     // Checks the shape and targets, and that the batch fits this backend's memory, before allocating.
     virtual std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) = 0;
@@ -121,6 +128,10 @@ public:
     // (low, high) words of the seed: four words a block.
     virtual std::vector<std::uint32_t> philox_blocks(std::uint64_t seed, std::array<std::uint32_t, 4> first,
                                                      std::uint32_t blocks) = 0;
+
+    // Q-learning (kernels/ql.h, backend_ql.hpp): every learner of the batch for the whole schedule. Throws
+    // ResourceError before any work where the batch does not fit the device.
+    virtual QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) = 0;
 };
 
 // Argument checks both backends make before touching memory; each throws InputError naming the problem.

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 
 #include "backend.hpp"
@@ -57,6 +58,27 @@ TEST(BackendChoice, ExplicitDeviceIndexOutOfRangeIsAClearError) {
     } catch (const pe::vk::Error& error) {
         EXPECT_NE(std::string(error.what()).find("device index 99"), std::string::npos) << error.what();
     }
+}
+
+// The Vulkan backend's limits are its device's, as the device list reports them; the CPU's bound only memory.
+TEST(BackendLimits, VulkanReportsItsDevicesLimitsAndTheCpuOnlyMemory) {
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    const std::vector<pe::vk::DeviceInfo> devices = pe::vk::enumerate_devices();
+    const auto device = std::find_if(devices.begin(), devices.end(), [&](const pe::vk::DeviceInfo& d) {
+        return vulkan->device_description().rfind(d.name + " (", 0) == 0;
+    });
+    ASSERT_NE(device, devices.end()) << vulkan->device_description();
+    const pe::BackendLimits limits = vulkan->limits();
+    EXPECT_EQ(limits.max_binding_bytes, device->max_storage_buffer_range);
+    EXPECT_EQ(limits.max_workgroups, device->max_workgroup_count_x);
+    EXPECT_EQ(limits.binding_alignment, device->min_storage_buffer_offset_alignment);
+    EXPECT_EQ(limits.max_allocation_bytes, device->max_allocation_bytes);
+    EXPECT_EQ(limits.memory_bytes, device->device_local_bytes);
+
+    const pe::BackendLimits cpu = pe::make_cpu_backend(1)->limits();
+    EXPECT_EQ(cpu.max_binding_bytes, std::numeric_limits<std::uint64_t>::max());
+    EXPECT_EQ(cpu.max_workgroups, std::numeric_limits<std::uint32_t>::max());
+    EXPECT_GT(cpu.memory_bytes, 0u);
 }
 
 TEST(Devices, LavapipeIsListedWithItsLimits) {

@@ -92,19 +92,19 @@ TEST_F(Faults, NoDeviceVulkanExitsFourAndAutoFallsBack) {
 
 TEST_F(Faults, BatchLargerThanTheDeviceIsRefusedBeforeAllocating) {
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    const pe::vk::DeviceInfo& info = vulkan->vulkan_context()->device_info();
+    const std::uint64_t device_bytes = vulkan->limits().memory_bytes;
     // 10^4 populations of 10^5 x 150 genes: 600 GB of genes.
     const pe::BatchShape shape{10000, 100000, 150};
     const pe::Targets targets = pe::test::random_targets(shape.populations, 150, 6, 1, 1);
     const std::uint64_t needed = pe::batch_bytes(shape, targets);
-    ASSERT_GT(needed, info.device_local_bytes);
+    ASSERT_GT(needed, device_bytes);
     try {
         vulkan->create_batch(shape, targets);
         FAIL() << "a batch of " << needed << " bytes was accepted";
     } catch (const pe::ResourceError& error) {
         const std::string message = error.what();
         EXPECT_NE(message.find(std::to_string(needed) + " bytes"), std::string::npos) << message;
-        EXPECT_NE(message.find(std::to_string(info.device_local_bytes) + " bytes"), std::string::npos) << message;
+        EXPECT_NE(message.find(std::to_string(device_bytes) + " bytes"), std::string::npos) << message;
     }
 }
 
@@ -135,7 +135,7 @@ TEST_F(Faults, BufferOverTheLargestAllocationIsAClearError) {
 // a whole population, so breeding one is refused, naming the limit and the way out.
 TEST_F(Faults, GaPopulationOverOneStorageBindingIsAResourceError) {
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    const std::uint64_t binding = vulkan->vulkan_context()->device_info().max_storage_buffer_range;
+    const std::uint64_t binding = vulkan->limits().max_binding_bytes;
     const std::uint32_t genes = 6;
     const auto chromosomes = std::uint32_t(binding / (genes * 4) + 64);
     const pe::BatchShape shape{1, chromosomes, genes};

@@ -14,7 +14,6 @@
 #include "errors.hpp"
 #include "kernel_math.hpp"
 #include "ql/ql.hpp"
-#include "vulkan/context.hpp"
 
 namespace {
 
@@ -257,7 +256,7 @@ TEST(Ql, BadInputIsRefusedBeforeAnyWork) {
     }
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
     Config over_device;   // 24 KB of Q tables per character
-    over_device.characters = std::uint32_t(vulkan->vulkan_context()->device_info().device_local_bytes / 24000 + 1);
+    over_device.characters = std::uint32_t(vulkan->limits().memory_bytes / 24000 + 1);
     EXPECT_THROW(pe::ql::run(*vulkan, walk, over_device), pe::ResourceError);
     Config long_episode;
     long_episode.rotation_actions = 5000;   // one episode outgrows a dispatch's loop budget

@@ -2,10 +2,12 @@
 // every core, the lanes of a tile vectorised by the compiler.
 #include <unistd.h>
 
+#include <limits>
 #include <sstream>
 #include <thread>
 
 #include "backend.hpp"
+#include "backends/ql_learners.hpp"
 #include "errors.hpp"
 #include "kernel_math.hpp"
 #include "thread_pool.hpp"
@@ -125,6 +127,13 @@ public:
 
     std::string name() const override { return "cpu"; }
     ThreadPool& threads() override { return pool_; }
+    BackendLimits limits() const override {
+        const std::uint64_t unbounded = std::numeric_limits<std::uint64_t>::max();
+        return {unbounded, std::numeric_limits<std::uint32_t>::max(), 1, unbounded, available_memory_bytes()};
+    }
+    QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) override {
+        return learn_ql_on_cpu(pool_, problem, schedule);
+    }
     std::string device_description() const override {
         std::ostringstream out;
         out << "CPU, " << pool_.size() << " threads";

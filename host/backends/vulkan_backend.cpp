@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "backend.hpp"
+#include "backends/ql_learners.hpp"
 #include "backends/shaders.hpp"
 #include "errors.hpp"
 #include "thread_pool.hpp"
@@ -84,7 +85,14 @@ public:
 
     std::string name() const override { return "vulkan"; }
     ThreadPool& threads() override { return host_threads_; }
-    vk::Context* vulkan_context() override { return &context_; }
+    BackendLimits limits() const override {
+        const vk::DeviceInfo& info = context_.device_info();
+        return {info.max_storage_buffer_range, info.max_workgroup_count_x, info.min_storage_buffer_offset_alignment,
+                info.max_allocation_bytes, info.device_local_bytes};
+    }
+    QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) override {
+        return learn_ql_on_vulkan(context_, problem, schedule);
+    }
     std::string device_description() const override {
         const vk::DeviceInfo& info = context_.device_info();
         std::ostringstream out;

@@ -9,7 +9,6 @@
 #include <string>
 
 #include "errors.hpp"
-#include "ql/learners.hpp"
 
 namespace pe::ql {
 namespace {
@@ -47,8 +46,8 @@ void check_reference(const motion::Reference& reference, const Config& config) {
     }
 }
 
-Problem problem_of(const motion::Reference& reference, const std::vector<std::vector<float>>& values) {
-    Problem problem;
+QlProblem problem_of(const motion::Reference& reference, const std::vector<std::vector<float>>& values) {
+    QlProblem problem;
     problem.frames = reference.frames;
     problem.transforms = reference.transforms();
     for (const auto& set : values) problem.max_actions = std::max(problem.max_actions, std::uint32_t(set.size()));
@@ -63,7 +62,7 @@ Problem problem_of(const motion::Reference& reference, const std::vector<std::ve
 }
 
 // The results live in host memory on both backends; a batch whose results cannot fit is refused up front.
-void check_host_memory(const Config& config, const Problem& problem) {
+void check_host_memory(const Config& config, const QlProblem& problem) {
     const std::uint64_t per_character =
         std::uint64_t(problem.transforms) *
             (config.iterations + problem.frames + (config.keep_q_tables ? problem.frames * problem.max_actions : 0)) +
@@ -75,6 +74,19 @@ void check_host_memory(const Config& config, const Problem& problem) {
                             std::to_string(needed) + " bytes of host memory; this machine has " +
                             std::to_string(physical) + " (at most half of it is used)");
     }
+}
+
+QlSchedule schedule_of(const Config& config) {
+    return {.characters = config.characters,
+            .iterations = config.iterations,
+            .steps = config.steps,
+            .alpha = config.alpha,
+            .gamma = config.gamma,
+            .lambda = config.lambda,
+            .epsilon_first = config.epsilon_first,
+            .epsilon_last = config.epsilon_last,
+            .seed = config.seed,
+            .keep_q_tables = config.keep_q_tables};
 }
 
 }  // namespace
@@ -130,11 +142,9 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     check_reference(reference, config);
     Result result;
     result.action_values = action_values_for(reference, config);
-    const Problem problem = problem_of(reference, result.action_values);
+    const QlProblem problem = problem_of(reference, result.action_values);
     check_host_memory(config, problem);
-
-    vk::Context* context = backend.vulkan_context();
-    Learned learned = context ? learn_on_vulkan(*context, problem, config) : learn_on_cpu(backend.threads(), problem, config);
+    QlLearned learned = backend.learn_ql(problem, schedule_of(config));
 
     const std::uint32_t characters = config.characters, transforms = problem.transforms;
     result.characters = characters;

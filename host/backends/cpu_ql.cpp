@@ -1,22 +1,23 @@
-// The CPU twin of shaders/ql.comp: the same kernels/ql.h per learner, threaded over all learners of the batch.
+// Backend::learn_ql on the CPU, the twin of shaders/ql.comp: the same kernels/ql.h per learner, threaded over all
+// learners of the batch.
 // A learner's table (F x A floats, 4 KB for the rotations) stays in the worker's L1 for the whole run.
 #include <algorithm>
 #include <chrono>
 
+#include "backends/ql_learners.hpp"
 #include "kernel_math.hpp"
-#include "ql/learners.hpp"
 #include "thread_pool.hpp"
 
-namespace pe::ql {
+namespace pe {
 
-Learned learn_on_cpu(ThreadPool& threads, const Problem& problem, const Config& config) {
-    const std::uint32_t frames = problem.frames, transforms = problem.transforms, characters = config.characters;
+QlLearned learn_ql_on_cpu(ThreadPool& threads, const QlProblem& problem, const QlSchedule& schedule) {
+    const std::uint32_t frames = problem.frames, transforms = problem.transforms, characters = schedule.characters;
     const std::uint64_t learners = std::uint64_t(characters) * transforms;
-    Learned learned;
-    learned.learner_errors.resize(std::size_t(config.iterations) * learners);
+    QlLearned learned;
+    learned.learner_errors.resize(std::size_t(schedule.iterations) * learners);
     learned.policies.resize(learners * frames);
-    if (config.keep_q_tables) learned.q_tables.assign(learners * frames * problem.max_actions, 0.0f);
-    const glm::uvec2 key(std::uint32_t(config.seed), std::uint32_t(config.seed >> 32));
+    if (schedule.keep_q_tables) learned.q_tables.assign(learners * frames * problem.max_actions, 0.0f);
+    const glm::uvec2 key(std::uint32_t(schedule.seed), std::uint32_t(schedule.seed >> 32));
 
     const auto start = std::chrono::steady_clock::now();
     threads.parallel_for(learners, [&](std::uint64_t begin, std::uint64_t end) {
@@ -33,17 +34,17 @@ Learned learn_on_cpu(ThreadPool& threads, const Problem& problem, const Config& 
                                             frames,
                                             problem.start[transform]};
             std::fill(q.begin(), q.end(), 0.0f);
-            for (std::uint32_t i = 0; i < config.iterations; ++i) {
-                const float epsilon = kernel::ql_epsilon(i, config.iterations, config.epsilon_first, config.epsilon_last);
-                for (std::uint32_t step = 0; step < config.steps; ++step) {
-                    kernel::ql_episode(learner, key, i * config.steps + step, character, transform, epsilon,
-                                       config.alpha, config.gamma, config.lambda);
+            for (std::uint32_t i = 0; i < schedule.iterations; ++i) {
+                const float epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
+                for (std::uint32_t step = 0; step < schedule.steps; ++step) {
+                    kernel::ql_episode(learner, key, i * schedule.steps + step, character, transform, epsilon,
+                                       schedule.alpha, schedule.gamma, schedule.lambda);
                 }
                 learned.learner_errors[(std::size_t(i) * transforms + transform) * characters + character] =
                     kernel::ql_greedy_rollout(learner);
             }
             std::copy(path.begin(), path.end(), learned.policies.begin() + id * frames);
-            if (config.keep_q_tables) {
+            if (schedule.keep_q_tables) {
                 for (std::uint32_t s = 0; s < frames; ++s) {
                     std::copy_n(q.begin() + std::size_t(s) * learner.actions, learner.actions,
                                 learned.q_tables.begin() + (id * frames + s) * problem.max_actions);
@@ -55,4 +56,4 @@ Learned learn_on_cpu(ThreadPool& threads, const Problem& problem, const Config& 
     return learned;
 }
 
-}  // namespace pe::ql
+}  // namespace pe

@@ -1,0 +1,16 @@
+// Backend::learn_ql of both backends: the CPU's threaded over learners, the Vulkan device's in one submit.
+#pragma once
+#include "backend_ql.hpp"
+
+namespace pe {
+class ThreadPool;
+namespace vk {
+class Context;
+}
+
+// The result's host memory is checked by the QL driver; the Vulkan learner checks the device's limits and throws
+// ResourceError before any work.
+QlLearned learn_ql_on_cpu(ThreadPool& threads, const QlProblem& problem, const QlSchedule& schedule);
+QlLearned learn_ql_on_vulkan(vk::Context& context, const QlProblem& problem, const QlSchedule& schedule);
+
+}  // namespace pe
