@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "batch.hpp"
@@ -10,8 +12,28 @@
 
 namespace pe::test {
 
-// Validation messages a test provokes on purpose; any others fail the test (tests/test_main.cpp).
-extern std::uint64_t expected_validation_messages;
+// The Vulkan validation message a test provokes on purpose, named by its VUID: while one lives, messages with that
+// id are counted instead of failing the test; any other message fails the test with its text (tests/test_main.cpp).
+class ExpectValidationMessage {
+public:
+    explicit ExpectValidationMessage(std::string vuid) : vuid_(std::move(vuid)) { active_ = this; }
+    ~ExpectValidationMessage() { active_ = nullptr; }
+    ExpectValidationMessage(const ExpectValidationMessage&) = delete;
+    ExpectValidationMessage& operator=(const ExpectValidationMessage&) = delete;
+    std::uint64_t seen() const { return seen_; }
+
+    // For the test main's hook: counts and accepts the message when a live expectation names its id.
+    static bool accept(const std::string& id) {
+        if (!active_ || id != active_->vuid_) return false;
+        ++active_->seen_;
+        return true;
+    }
+
+private:
+    static inline ExpectValidationMessage* active_ = nullptr;
+    std::string vuid_;
+    std::uint64_t seen_ = 0;
+};
 
 // Targets with `rows` random rows; population p uses row p % rows.
 inline Targets random_targets(std::uint32_t populations, std::uint32_t genes, std::uint32_t transforms,

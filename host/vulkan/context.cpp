@@ -109,13 +109,22 @@ bool has_instance_extension(const Functions& fn, const char* layer, const char* 
 }
 
 std::atomic<std::uint64_t> validation_messages{0};
+std::atomic<ValidationHook> validation_hook{nullptr};
 
+// The loader reports through the same messenger (general messages such as "Found no drivers!" when no instance
+// can be made, which the caller already turns into an Error): those are printed, but only the layer's findings
+// about popengine's use of Vulkan are counted and handed to the hook.
 VKAPI_ATTR VkBool32 VKAPI_CALL count_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                                         VkDebugUtilsMessageTypeFlagsEXT,
+                                                         VkDebugUtilsMessageTypeFlagsEXT types,
                                                          const VkDebugUtilsMessengerCallbackDataEXT* data, void*) {
-    ++validation_messages;
     const char* level = severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT ? "error" : "warning";
-    std::cerr << "popengine: Vulkan validation " << level << ": " << (data->pMessage ? data->pMessage : "") << '\n';
+    const char* message = data->pMessage ? data->pMessage : "";
+    const bool finding = (types & (VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                                   VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT)) != 0;
+    std::cerr << "popengine: Vulkan " << (finding ? "validation " : "") << level << ": " << message << '\n';
+    if (!finding) return VK_FALSE;
+    ++validation_messages;
+    if (ValidationHook hook = validation_hook.load()) hook(data->pMessageIdName ? data->pMessageIdName : "", message);
     return VK_FALSE;
 }
 
@@ -273,6 +282,16 @@ std::string DeviceInfo::type_name() const {
 }
 
 std::uint64_t validation_message_count() { return validation_messages.load(); }
+
+void set_validation_hook(ValidationHook hook) { validation_hook = hook; }
+
+int exit_status_after_validation(int status) {
+    const std::uint64_t messages = validation_messages.load();
+    if (status != 0 || messages == 0) return status;
+    std::cerr << "popengine: the Vulkan validation layer reported " << messages
+              << " message(s) (POPENGINE_VALIDATION is set), so the run fails\n";
+    return 1;
+}
 
 bool validation_requested() {
     const char* value = std::getenv("POPENGINE_VALIDATION");

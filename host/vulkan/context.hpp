@@ -59,6 +59,16 @@ std::vector<DeviceInfo> enumerate_devices();
 // none appears during a test.
 std::uint64_t validation_message_count();
 
+// Called with every validation message, after it is counted and printed, on the thread whose Vulkan call
+// provoked it: the test main turns it into a test failure. `id` is the message's VUID (or the layer's name for
+// it), `message` its text. Null: none.
+using ValidationHook = void (*)(const char* id, const char* message);
+void set_validation_hook(ValidationHook hook);
+
+// A process's exit status: `status`, or 1 where it would be 0 but the validation layer reported a message, which
+// it then names on stderr (so a CLI run under POPENGINE_VALIDATION=1 that misused Vulkan fails).
+int exit_status_after_validation(int status);
+
 // True when POPENGINE_VALIDATION is set to a non-zero value: the Khronos validation layer is then required.
 bool validation_requested();
 
