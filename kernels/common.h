@@ -6,10 +6,29 @@
 
 // Every kernel function is declared KERNEL_FN: `inline` in C++, where headers are included by many translation
 // units; nothing in GLSL, which has no `inline`.
+#ifndef KERNEL_FN
 #ifdef __cplusplus
 #define KERNEL_FN inline
 #else
 #define KERNEL_FN
+#endif
+#endif
+
+// Parameters a function writes: `out` / `inout` in GLSL, references in C++.
+#ifdef __cplusplus
+#define KERNEL_OUT(T) T&
+#define KERNEL_INOUT(T) T&
+#else
+#define KERNEL_OUT(T) out T
+#define KERNEL_INOUT(T) inout T
+#endif
+
+// GLSL `precise`: a device must not fuse the multiply-adds of a value so marked, as the C++ (built with
+// -ffp-contract=off) does not, or the backends would differ in the last bit.
+#ifdef __cplusplus
+#define KERNEL_PRECISE
+#else
+#define KERNEL_PRECISE precise
 #endif
 
 #ifdef __cplusplus

@@ -4,6 +4,7 @@
 #ifndef POPENGINE_KERNELS_GA_H
 #define POPENGINE_KERNELS_GA_H
 #include "common.h"
+#include "lanes.h"
 #include "philox.h"
 
 // The fourth counter word: generation << 2 | purpose (generation 0 is the initial population).
@@ -18,7 +19,8 @@ const uint MATING_BLEND = 2u;
 
 KERNEL_FN uint stream_tag(uint generation, uint purpose) { return (generation << 2u) | purpose; }
 
-// Consecutive words of one Philox counter sequence: block after block, four words each.
+#ifndef KERNEL_LANES
+// Consecutive words of one Philox counter sequence, block after block, four words each: the host's draws.
 struct Stream {
     uvec4 counter;
     uvec2 key;
@@ -46,11 +48,15 @@ KERNEL_FN Stream stream_advance(Stream s) {
     }
     return s;
 }
+#endif
 
 // Two-point crossover: the genes in [first, second) come from the other parent.
 KERNEL_FN bool crossover_takes_other(uint g, uint first_cut, uint second_cut) { return g >= first_cut && g < second_cut; }
 
 // The paper's Eq. 3: child = b * father + (1 - b) * mother; the sibling takes the parents the other way round.
-KERNEL_FN float blend(float b, float father, float mother) { return b * father + (1.0f - b) * mother; }
+KERNEL_FN lane_float blend(lane_float b, lane_float father, lane_float mother) {
+    KERNEL_PRECISE lane_float child = b * father + (1.0f - b) * mother;
+    return child;
+}
 
 #endif

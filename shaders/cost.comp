@@ -1,8 +1,8 @@
 #version 450
-// Cost of every chromosome of a run of tiles: one invocation per chromosome, a workgroup per tile.
+// Cost of every chromosome of a run of tiles (kernels/ga_ops.h): one invocation per chromosome, a workgroup per tile.
 #extension GL_GOOGLE_include_directive : require
 #include "layout.h"
-#include "cost.h"
+#include "ga.h"
 
 layout(local_size_x_id = 0) in;                 // tile width: chromosomes per tile
 layout(constant_id = 1) const uint GENES = 150u;
@@ -20,6 +20,20 @@ layout(push_constant) uniform Push {
     uint chromosomes;           // per population; lanes past it are padding
 } push;
 
+uint target_row;
+
+#define GA_GENES GENES
+#define GA_TRANSFORMS TRANSFORMS
+#define GA_COST_KIND COST_KIND
+#define GA_POSE_SIZE TRANSFORMS
+#define GA_GENE(slot, g) genes[gene_index((slot) / gl_WorkGroupSize.x, (slot) % gl_WorkGroupSize.x, g, GENES, gl_WorkGroupSize.x)]
+#define GA_STORE_GENE(slot, g, value, mask)
+#define GA_TARGET(i) targets[target_row + (i)]
+#define GA_MUTATION_THRESHOLD(i) 0u
+#define GA_CONTEXT_PARAM
+#define GA_CONTEXT_ARG
+#include "ga_ops.h"
+
 void main() {
     uint tile = gl_WorkGroupID.x;
     uint lane = gl_LocalInvocationID.x;
@@ -27,17 +41,6 @@ void main() {
     uint population = global_tile / push.tiles_per_population;
     uint chromosome = (global_tile % push.tiles_per_population) * gl_WorkGroupSize.x + lane;
     if (chromosome >= push.chromosomes) return;
-
-    uint row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
-    float pose[TRANSFORMS];
-    for (uint t = 0u; t < TRANSFORMS; ++t) pose[t] = targets[row + t];
-
-    float sum = 0.0;
-    for (uint g = 0u; g < GENES; g += TRANSFORMS) {
-        for (uint t = 0u; t < TRANSFORMS; ++t) {
-            pose[t] += genes[gene_index(tile, lane, g + t, GENES, gl_WorkGroupSize.x)];
-            sum += cost_term(COST_KIND, pose[t], targets[row + TRANSFORMS + g + t]);
-        }
-    }
-    costs[chromosome_index(tile, lane, gl_WorkGroupSize.x)] = cost_finish(COST_KIND, sum, GENES);
+    target_row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
+    costs[chromosome_index(tile, lane, gl_WorkGroupSize.x)] = ga_chromosome_cost(chromosome_index(tile, lane, gl_WorkGroupSize.x));
 }

@@ -1,10 +1,9 @@
 #version 450
-// The initial population, generated from counters and never stored beyond what is kept. Score mode (WRITE = 0)
-// costs candidate round*N + c for every slot c; write mode (WRITE = 1) regenerates the candidate the host
-// chose for each slot, writes its genes and its cost.
+// The initial population, generated from counters and never stored beyond what is kept (kernels/ga_ops.h).
+// Score mode (WRITE = 0) costs candidate round*N + c for every slot c; write mode (WRITE = 1) regenerates the
+// candidate the host chose for each slot, writes its genes and its cost.
 #extension GL_GOOGLE_include_directive : require
 #include "layout.h"
-#include "cost.h"
 #include "ga.h"
 
 layout(local_size_x_id = 0) in;                 // tile width
@@ -30,6 +29,20 @@ layout(push_constant) uniform Push {
     uint key_high;
 } push;
 
+uint target_row;
+
+#define GA_GENES GENES
+#define GA_TRANSFORMS TRANSFORMS
+#define GA_COST_KIND COST_KIND
+#define GA_POSE_SIZE TRANSFORMS
+#define GA_GENE(slot, g) genes[gene_index((slot) / gl_WorkGroupSize.x, (slot) % gl_WorkGroupSize.x, g, GENES, gl_WorkGroupSize.x)]
+#define GA_STORE_GENE(slot, g, value, mask) if (mask) GA_GENE(slot, g) = value
+#define GA_TARGET(i) targets[target_row + (i)]
+#define GA_MUTATION_THRESHOLD(i) 0u
+#define GA_CONTEXT_PARAM
+#define GA_CONTEXT_ARG
+#include "ga_ops.h"
+
 void main() {
     uint tile = gl_WorkGroupID.x;
     uint lane = gl_LocalInvocationID.x;
@@ -38,24 +51,12 @@ void main() {
     uint chromosome = (global_tile % push.tiles_per_population) * gl_WorkGroupSize.x + lane;
     if (chromosome >= push.chromosomes) return;
     uint slot = chromosome_index(tile, lane, gl_WorkGroupSize.x);
+    GaUniforms u;
+    u.gene_range = uintBitsToFloat(settings[2u * population].z);
+    u.random_stream = settings[2u * population + 1u].x;
+    u.key_x = push.key_low;
+    u.key_y = push.key_high;
+    target_row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
     uint candidate = WRITE == 1u ? chosen[slot] : push.round * push.chromosomes + chromosome;
-    float range = uintBitsToFloat(settings[2u * population].z);
-    uint random_stream = settings[2u * population + 1u].x;
-
-    Stream stream = stream_begin(uvec2(push.key_low, push.key_high), candidate, random_stream,
-                                 stream_tag(0u, PURPOSE_INITIAL_GENES));
-    uint row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
-    float pose[TRANSFORMS];
-    for (uint t = 0u; t < TRANSFORMS; ++t) pose[t] = targets[row + t];
-    float sum = 0.0;
-    for (uint g = 0u; g < GENES; g += TRANSFORMS) {
-        for (uint t = 0u; t < TRANSFORMS; ++t) {
-            float gene = philox_symmetric(stream_word(stream), range);
-            stream = stream_advance(stream);
-            if (WRITE == 1u) genes[gene_index(tile, lane, g + t, GENES, gl_WorkGroupSize.x)] = gene;
-            pose[t] += gene;
-            sum += cost_term(COST_KIND, pose[t], targets[row + TRANSFORMS + g + t]);
-        }
-    }
-    costs[slot] = cost_finish(COST_KIND, sum, GENES);
+    costs[slot] = ga_initial_candidate(u, candidate, slot, WRITE == 1u);
 }

@@ -1,0 +1,41 @@
+// The GA kernels of kernels/ga_ops.h compiled for the CPU backend with SIMD lanes: up to kCpuLanes pairs,
+// candidates or chromosomes of one population side by side, each lane computing exactly what one shader
+// invocation computes.
+#pragma once
+#include <cstdint>
+
+#include "backend.hpp"
+
+namespace pe::cpu_lanes {
+
+inline constexpr std::uint32_t kCpuLanes = 16;
+
+// One population's chromosomes, chromosome-major (chromosome c's gene g at genes[c * genes_per_chromosome + g]).
+struct PopulationView {
+    float* genes;
+    const float* targets_row;            // base pose, then originals
+    const std::uint32_t* thresholds;     // its mutation table
+    std::uint32_t genes_per_chromosome;
+    std::uint32_t transforms;
+    std::uint32_t cost_kind;
+};
+
+struct PopulationDraws {
+    std::uint32_t mating;
+    float blend_rate;
+    float gene_range;
+    std::uint32_t random_stream;
+    std::uint64_t seed;
+    std::uint32_t generation;
+};
+
+// Breeds `count` <= kCpuLanes pairs of the population; costs[2i] and costs[2i + 1] are pair i's children's.
+void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const BredPair* pairs, std::uint32_t count,
+                 float* costs);
+// Generates and costs `count` <= kCpuLanes initial candidates, storing candidate i's genes in slots[i] if `store`.
+void initial_candidates(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
+                        const std::uint32_t* slots, std::uint32_t count, bool store, float* costs);
+// The costs of `count` <= kCpuLanes consecutive chromosomes from `first`.
+void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs);
+
+}  // namespace pe::cpu_lanes

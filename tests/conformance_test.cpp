@@ -1,0 +1,218 @@
+// The backend conformance table (in the spirit of ggml's test-backend-ops): every GA operation, in a list of
+// (op, shape, parameters) cases, run on the CPU backend and on the Vulkan backend, the Vulkan results compared
+// with the CPU's: every gene and every cost bit for bit on lavapipe (which never fuses, like the C++ built with
+// -ffp-contract=off), and within kRelativeBound on any other device, whose division and square root may round
+// differently. "chunk" cases run the Vulkan backend under the tile-plan seam (POPENGINE_CAP_*), so that a small
+// batch is split over several buffers, bindings and dispatches as a batch beyond the device's limits is.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <numeric>
+#include <random>
+
+#include "backend.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using pe::BatchShape;
+using pe::CostKind;
+
+constexpr float kRelativeBound = 1e-5f;
+
+enum class Op { evaluate, init_score, init_write, breed, migrate };
+
+struct Case {
+    std::string name;
+    Op op;
+    BatchShape shape;
+    std::uint32_t transforms;
+    CostKind cost = CostKind::mean_absolute;
+    std::uint32_t mating = 2;
+    float blend_rate = -1.0f;
+    double mutation_rate = 0.05;
+    bool chunked = false;
+};
+
+void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
+
+// What an operation leaves behind: every gene (chromosome-major) and every cost it reports or stores.
+struct Outcome {
+    std::vector<float> genes;
+    std::vector<float> costs;
+};
+
+pe::GaParameters parameters_for(const Case& c) {
+    pe::GaParameters parameters;
+    parameters.seed = 0x1234567890ull + c.shape.genes;
+    parameters.mutation_skips = pe::mutation_skip_table(c.mutation_rate, c.shape.genes);
+    for (std::uint32_t p = 0; p < c.shape.populations; ++p) {
+        parameters.populations.push_back({c.mating, c.blend_rate, 2.5f + p, 0, 40 + 3 * p});
+    }
+    return parameters;
+}
+
+// As the GA driver makes them: survivors in the first `kept` slots, children 2k and 2k+1 from pair k, and, to
+// reach the lone-child paths, population 0's first pair with its first child left out.
+std::vector<pe::ChildRecord> children_for(const BatchShape& shape, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    const std::uint32_t kept = shape.chromosomes / 2 + 1;
+    std::uniform_int_distribution<std::uint32_t> survivor(0, kept - 1);
+    std::vector<pe::ChildRecord> children;
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        std::uint32_t father = 0, mother = 0;
+        for (std::uint32_t j = 0; kept + j < shape.chromosomes; ++j) {
+            if (j % 2 == 0) {
+                father = survivor(rng);
+                mother = survivor(rng);
+            }
+            if (p == 0 && j == 0 && shape.chromosomes - kept > 2) continue;
+            children.push_back({p, kept + j, father, mother, j});
+        }
+    }
+    return children;
+}
+
+std::vector<pe::Migration> migrations_for(const BatchShape& shape) {
+    std::vector<pe::Migration> moves;
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        const std::uint32_t to = (p + 1) % shape.populations;
+        moves.push_back({p, 0, to, shape.chromosomes - 1});
+        moves.push_back({p, shape.chromosomes / 2, to, shape.chromosomes - 2});
+    }
+    return moves;
+}
+
+Outcome run_case(pe::Backend& backend, const Case& c) {
+    const BatchShape& shape = c.shape;
+    // Migrants move between populations of one problem: one targets row for all.
+    const std::uint32_t rows = c.op == Op::migrate ? 1 : 3;
+    auto batch = backend.create_batch(shape, pe::test::random_targets(shape.populations, shape.genes, c.transforms,
+                                                                      rows, 11, c.cost));
+    backend.write_genes(*batch, pe::test::random_genes(shape, 17, 4.0f));
+    backend.set_ga_parameters(*batch, parameters_for(c));
+    Outcome outcome;
+    std::vector<float> costs(shape.chromosome_count());
+    switch (c.op) {
+        case Op::evaluate: break;
+        case Op::init_score: backend.score_initial_candidates(*batch, 1, costs); outcome.costs = costs; break;
+        case Op::init_write: {
+            std::vector<std::uint32_t> chosen(shape.chromosome_count());
+            for (std::size_t i = 0; i < chosen.size(); ++i) chosen[i] = std::uint32_t((i * 7919) % (2 * shape.chromosomes));
+            backend.write_initial_population(*batch, chosen, costs);
+            outcome.costs = costs;
+            break;
+        }
+        case Op::breed: {
+            const std::vector<pe::ChildRecord> children = children_for(shape, 5);
+            std::vector<float> child_costs(children.size());
+            backend.breed(*batch, 3, children, child_costs);
+            outcome.costs = child_costs;
+            break;
+        }
+        case Op::migrate: backend.migrate(*batch, migrations_for(shape)); break;
+    }
+    outcome.genes = backend.read_genes(*batch);
+    backend.evaluate(*batch, costs);
+    outcome.costs.insert(outcome.costs.end(), costs.begin(), costs.end());
+    return outcome;
+}
+
+// The chunk seam's limits: two populations to a binding, three to a buffer, one population to a dispatch.
+void set_chunk_caps(const BatchShape& shape) {
+    const pe::TileLayout layout = pe::TileLayout::of(shape);
+    const std::uint64_t population_bytes = std::uint64_t(layout.tiles_per_population) * layout.tile_floats() * 4;
+    setenv("POPENGINE_CAP_BINDING_BYTES", std::to_string(2 * population_bytes).c_str(), 1);
+    setenv("POPENGINE_CAP_ALLOCATION_BYTES", std::to_string(3 * population_bytes).c_str(), 1);
+    setenv("POPENGINE_CAP_WORKGROUPS", std::to_string(layout.tiles_per_population).c_str(), 1);
+}
+
+void expect_equal(const std::vector<float>& expected, const std::vector<float>& actual, bool exact, const char* what) {
+    ASSERT_EQ(expected.size(), actual.size()) << what;
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+        if (exact) {
+            ASSERT_EQ(std::memcmp(&expected[i], &actual[i], sizeof(float)), 0)
+                << what << " " << i << ": cpu " << expected[i] << ", vulkan " << actual[i];
+        } else {
+            ASSERT_NEAR(actual[i], expected[i], kRelativeBound * std::max(1.0f, std::abs(expected[i]))) << what << " " << i;
+        }
+    }
+}
+
+std::vector<Case> conformance_cases() {
+    std::vector<Case> cases;
+    const struct {
+        const char* name;
+        BatchShape shape;
+        std::uint32_t transforms;
+    } shapes[] = {{"clustered_P7_N20_G6", {7, 20, 6}, 6},
+                  {"whole_P2_N64_G150", {2, 64, 150}, 6},
+                  {"odd_P3_N11_G45", {3, 11, 45}, 5},
+                  {"lanes_P1_N300_G30", {1, 300, 30}, 3}};
+    const struct {
+        const char* name;
+        std::uint32_t mating;
+        float blend_rate;
+    } matings[] = {{"two_point", 0, -1.0f}, {"uniform", 1, -1.0f}, {"blend_fixed", 2, 0.3f}, {"blend_per_gene", 2, -1.0f}};
+    for (const auto& s : shapes) {
+        const std::string shape = s.name;
+        cases.push_back({"evaluate_mae_" + shape, Op::evaluate, s.shape, s.transforms});
+        cases.push_back({"evaluate_rmse_" + shape, Op::evaluate, s.shape, s.transforms, CostKind::root_mean_square});
+        cases.push_back({"init_score_" + shape, Op::init_score, s.shape, s.transforms});
+        cases.push_back({"init_write_" + shape, Op::init_write, s.shape, s.transforms, CostKind::root_mean_square});
+        cases.push_back({"migrate_" + shape, Op::migrate, s.shape, s.transforms});
+        for (const auto& m : matings) {
+            cases.push_back({"breed_" + std::string(m.name) + "_" + shape, Op::breed, s.shape, s.transforms,
+                             CostKind::mean_absolute, m.mating, m.blend_rate});
+        }
+    }
+    const BatchShape whole{2, 64, 150};
+    cases.push_back({"breed_no_mutation_whole", Op::breed, whole, 6, CostKind::mean_absolute, 2, -1.0f, 0.0});
+    cases.push_back({"breed_every_gene_mutates_whole", Op::breed, whole, 6, CostKind::mean_absolute, 0, -1.0f, 1.0});
+    cases.push_back({"breed_rmse_whole", Op::breed, whole, 6, CostKind::root_mean_square, 1, -1.0f, 0.2});
+    const BatchShape many{9, 40, 24};
+    for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
+        const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
+        cases.push_back({std::string(names[int(op)]) + "_chunk_P9_N40_G24", op, many, 6});
+    }
+    for (const auto& m : matings) {
+        cases.push_back({"breed_" + std::string(m.name) + "_chunk_P9_N40_G24", Op::breed, many, 6, CostKind::mean_absolute,
+                         m.mating, m.blend_rate});
+    }
+    for (Case& c : cases) c.chunked = c.name.find("chunk") != std::string::npos;
+    return cases;
+}
+
+class Conformance : public testing::TestWithParam<Case> {};
+
+TEST_P(Conformance, VulkanMatchesCpu) {
+    const Case& c = GetParam();
+    auto cpu = pe::make_cpu_backend(0);
+    const Outcome expected = run_case(*cpu, c);
+    if (c.chunked) set_chunk_caps(c.shape);
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    const bool exact = vulkan->device_description().find("llvmpipe") != std::string::npos;
+    const Outcome actual = run_case(*vulkan, c);
+    expect_equal(expected.genes, actual.genes, exact, "gene");
+    expect_equal(expected.costs, actual.costs, exact, "cost");
+}
+
+// A case must change something, or agreeing would prove nothing: breeding and migration rewrite genes, the
+// initial population writes them, and scoring and evaluation give costs that are not all alike.
+TEST_P(Conformance, TheCaseDoesWork) {
+    const Case& c = GetParam();
+    auto cpu = pe::make_cpu_backend(0);
+    const Outcome outcome = run_case(*cpu, c);
+    const std::vector<float> written = pe::test::random_genes(c.shape, 17, 4.0f);
+    if (c.op == Op::breed || c.op == Op::migrate || c.op == Op::init_write) EXPECT_NE(outcome.genes, written);
+    else EXPECT_EQ(outcome.genes, written);
+    EXPECT_NE(*std::min_element(outcome.costs.begin(), outcome.costs.end()),
+              *std::max_element(outcome.costs.begin(), outcome.costs.end()));
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, Conformance, testing::ValuesIn(conformance_cases()),
+                         [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+}  // namespace
