@@ -1,8 +1,9 @@
 // The GA engine end to end: determinism, CPU == Vulkan across every pairing x mating, elitism, convergence,
-// and refusal of impossible configurations.
+// refusal of impossible configurations, and ga::Engine driven step by step.
 #include <gtest/gtest.h>
 
 #include "errors.hpp"
+#include "ga/engine.hpp"
 #include "ga/ga.hpp"
 #include "test_support.hpp"
 
@@ -143,6 +144,70 @@ TEST(GaRun, RefusesImpossibleConfigurations) {
     Config huge = small_config(Layout::whole_motion);
     huge.population = 200000000;                            // 15 settings x 2 trials x 2e8 x 30 genes: terabytes
     EXPECT_THROW(pe::ga::run(*cpu, reference, huge), pe::ResourceError);
+}
+
+std::vector<std::unique_ptr<pe::Backend>> both_backends() {
+    std::vector<std::unique_ptr<pe::Backend>> backends;
+    backends.push_back(pe::make_cpu_backend(0));
+    backends.push_back(pe::make_vulkan_backend(std::nullopt));
+    return backends;
+}
+
+void expect_identical_populations(const pe::ga::Result& a, const pe::ga::Result& b) {
+    ASSERT_EQ(a.populations.size(), b.populations.size());
+    for (std::size_t p = 0; p < a.populations.size(); ++p) {
+        EXPECT_EQ(a.populations[p].generations, b.populations[p].generations) << "population " << p;
+        EXPECT_EQ(a.populations[p].best_cost_curve, b.populations[p].best_cost_curve) << "population " << p;
+    }
+}
+
+// Driven by hand, the engine breeds one generation a step: every population's curve grows by one value that
+// never exceeds the last (the best chromosome is never replaced), and it is done after MI steps.
+TEST(GaEngine, StepsOneGenerationAtATime) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    auto cpu = pe::make_cpu_backend(0);
+    const Config config = small_config(Layout::clustered);
+    pe::ga::Engine engine(*cpu, reference, config);
+    const std::size_t populations = config.settings.size() * config.trials * reference.frames;
+    EXPECT_EQ(engine.generation(), 0u);
+    EXPECT_EQ(engine.running(), populations);
+    pe::ga::Result before = engine.result();
+    for (std::uint32_t g = 1; g <= config.max_generations; ++g) {
+        ASSERT_FALSE(engine.done());
+        engine.step();
+        EXPECT_EQ(engine.generation(), g);
+        const pe::ga::Result after = engine.result();
+        for (std::size_t p = 0; p < populations; ++p) {
+            const std::vector<float>& curve = after.populations[p].best_cost_curve;
+            ASSERT_EQ(curve.size(), g + 1u) << "population " << p;
+            EXPECT_EQ(after.populations[p].generations, g);
+            EXPECT_LE(curve.back(), before.populations[p].best_cost_curve.back()) << "population " << p;
+        }
+        before = after;
+    }
+    EXPECT_TRUE(engine.done());
+}
+
+// A checkpoint written between steps and resumed by a new engine ends where the uninterrupted engine ends.
+TEST(GaEngine, ResumesFromACheckpointWrittenBetweenSteps) {
+    const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    for (auto& backend : both_backends()) {
+        const pe::test::TemporaryFolder folder("ga_engine_" + backend->name());
+        const std::string path = (folder.path() / "run.ckpt").string();
+        Config config = small_config(Layout::whole_motion);
+        config.islands.islands = 2;
+        config.islands.period = 2;
+        pe::ga::Engine whole(*backend, reference, config);
+        while (!whole.done()) {
+            whole.step();
+            if (whole.generation() == 3) whole.checkpoint(path);
+        }
+        config.resume_from = path;
+        pe::ga::Engine resumed(*backend, reference, config);
+        EXPECT_EQ(resumed.generation(), 3u);
+        while (!resumed.done()) resumed.step();
+        expect_identical_populations(whole.result(), resumed.result());
+    }
 }
 
 }  // namespace

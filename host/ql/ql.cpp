@@ -76,6 +76,31 @@ void check_host_memory(const Config& config, const QlProblem& problem) {
     }
 }
 
+// The character errors of every iteration and their mean, smallest and largest, from the learners' sums over
+// frames [iteration][transform][character]. Summed in transform order: the same float sums on both backends.
+void record_errors(const std::vector<float>& learner_errors, std::uint32_t frames, Result& result) {
+    const std::uint32_t characters = result.characters, transforms = result.transforms;
+    const float values_per_character = float(frames) * float(transforms);
+    result.character_errors.resize(std::size_t(result.iterations) * characters);
+    for (std::uint32_t i = 0; i < result.iterations; ++i) {
+        double sum = 0, smallest = std::numeric_limits<double>::infinity(), largest = 0;
+        for (std::uint32_t c = 0; c < characters; ++c) {
+            float error_sum = 0.0f;
+            for (std::uint32_t t = 0; t < transforms; ++t) {
+                error_sum += learner_errors[(std::size_t(i) * transforms + t) * characters + c];
+            }
+            const float error = error_sum / values_per_character;
+            result.character_errors[std::size_t(i) * characters + c] = error;
+            sum += error;
+            smallest = std::min(smallest, double(error));
+            largest = std::max(largest, double(error));
+        }
+        result.error_mean.push_back(sum / characters);
+        result.error_min.push_back(smallest);
+        result.error_max.push_back(largest);
+    }
+}
+
 QlSchedule schedule_of(const Config& config) {
     return {.characters = config.characters,
             .iterations = config.iterations,
@@ -158,26 +183,7 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     result.device_seconds = learned.device_seconds;
     result.q_updates = std::uint64_t(characters) * transforms * config.iterations * config.steps * problem.frames;
 
-    // Per character, the learners' sums in transform order: the same float sums on both backends.
-    const float values_per_character = float(problem.frames) * float(transforms);
-    result.character_errors.resize(std::size_t(config.iterations) * characters);
-    for (std::uint32_t i = 0; i < config.iterations; ++i) {
-        double sum = 0, smallest = std::numeric_limits<double>::infinity(), largest = 0;
-        for (std::uint32_t c = 0; c < characters; ++c) {
-            float error_sum = 0.0f;
-            for (std::uint32_t t = 0; t < transforms; ++t) {
-                error_sum += learned.learner_errors[(std::size_t(i) * transforms + t) * characters + c];
-            }
-            const float error = error_sum / values_per_character;
-            result.character_errors[std::size_t(i) * characters + c] = error;
-            sum += error;
-            smallest = std::min(smallest, double(error));
-            largest = std::max(largest, double(error));
-        }
-        result.error_mean.push_back(sum / characters);
-        result.error_min.push_back(smallest);
-        result.error_max.push_back(largest);
-    }
+    record_errors(learned.learner_errors, problem.frames, result);
     for (std::uint32_t c = 1; c < characters; ++c) {
         if (result.final_error(c) < result.final_error(result.best_character)) result.best_character = c;
     }
