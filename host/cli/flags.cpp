@@ -56,7 +56,12 @@ void Flags::check(const Flag& flag, const std::string& value) const {
     switch (flag.kind) {
         case Flag::Kind::integer: {
             std::int64_t v = 0;
-            if (!parse_integer(value, v)) throw InputError(where + "expects an integer, got '" + value + "'");
+            if (!parse_integer(value, v)) {
+                double real = 0;
+                const bool whole = parse_real(value, real) && real == std::floor(real);   // so above 2^53
+                throw InputError(where + (whole ? "above 2^53 takes digits, not an exponent" : "expects an integer") +
+                                 ", got '" + value + "'");
+            }
             if (v < flag.min || v > flag.max) {
                 throw InputError(where + "must be in [" + format_bound(flag.min) + ", " + format_bound(flag.max) +
                                  "], got " + value);
