@@ -26,3 +26,10 @@ if(POPENGINE_BENCH_PAGMO)
     target_compile_definitions(popengine_experiments PRIVATE POPENGINE_BENCH_PAGMO=1)
     target_link_libraries(popengine_experiments PRIVATE Pagmo::pagmo)
 endif()
+
+# The generation loop's throughput on both backends beside the plain C++ loop and the memory roofline.
+add_executable(popengine_throughput
+    ${CMAKE_CURRENT_SOURCE_DIR}/throughput.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/peers.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/stream.cpp)
+target_link_libraries(popengine_throughput PRIVATE popengine_lib Threads::Threads)

@@ -33,7 +33,6 @@
 #include "ql/ql.hpp"
 #include "report/svg.hpp"
 #include "stream.hpp"
-#include "vulkan/context.hpp"
 
 namespace pe::bench {
 namespace {
@@ -144,8 +143,7 @@ struct ThroughputRow {
 };
 
 bool fits_vulkan_breeding(Backend& backend, std::uint32_t population, std::uint32_t genes) {
-    const vk::Context* context = backend.vulkan_context();
-    return !context || std::uint64_t(population) * genes * 4 <= context->device_info().max_storage_buffer_range;
+    return std::uint64_t(population) * genes * 4 <= backend.limits().max_binding_bytes;
 }
 
 std::vector<ThroughputRow> measure_throughput(const std::vector<Backend*>& backends, const motion::Reference& reference,

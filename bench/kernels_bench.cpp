@@ -23,7 +23,6 @@
 #include "backend.hpp"
 #include "ga/pairing.hpp"
 #include "thread_pool.hpp"
-#include "vulkan/context.hpp"
 
 namespace {
 
@@ -122,8 +121,7 @@ std::vector<pe::ChildRecord> realistic_children(const Shape& s) {
 }
 
 bool breeding_fits(pe::Backend& backend, const Shape& s) {
-    const pe::vk::Context* context = backend.vulkan_context();
-    return !context || std::uint64_t(s.chromosomes) * s.genes * 4 <= context->device_info().max_storage_buffer_range;
+    return std::uint64_t(s.chromosomes) * s.genes * 4 <= backend.limits().max_binding_bytes;
 }
 
 // blend_rate < 0: b drawn per gene (the paper's blending); a fixed b skips those draws, which measures their cost.
@@ -274,7 +272,7 @@ int main(int argc, char** argv) {
         add("philox" + b + "blocks1M", bench_philox, backend.get(), 1u << 20);
         for (const Shape& s : shapes) {
             // Vulkan: lavapipe's 2 GiB heap holds a batch of at most ~3 x 10^8 genes with its costs.
-            if (backend->vulkan_context() && std::uint64_t(s.populations) * s.chromosomes * s.genes > 300000000ull) continue;
+            if (backend->name() == "vulkan" && std::uint64_t(s.populations) * s.chromosomes * s.genes > 300000000ull) continue;
             add("cost" + b + shape_name(s), bench_cost, backend.get(), s);
             add("breed" + b + shape_name(s), bench_breed, backend.get(), s, -1.0f);
             if (s.populations == 1 && s.genes == 150) add("breed_fixed_b" + b + shape_name(s), bench_breed, backend.get(), s, 0.5f);

@@ -47,6 +47,32 @@ std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes)
     return thresholds;
 }
 
+float mutation_skip_scale(std::uint32_t first_threshold) {
+    const double rate = first_threshold / 2147483648.0;
+    return rate > 0.0 && rate < 1.0 ? float(1.0 / std::log2(1.0 - rate)) : 0.0f;
+}
+
+std::vector<BredPair> pair_siblings(std::span<const ChildRecord> children) {
+    std::vector<BredPair> pairs;
+    pairs.reserve(children.size() / 2 + 1);
+    for (std::size_t i = 0; i < children.size(); ++i) {
+        const ChildRecord& c = children[i];
+        const bool second = (c.child_index & 1u) == 1u;
+        BredPair pair{c.population, c.chromosome, c.chromosome, c.father, c.mother, c.child_index >> 1, !second, second};
+        if (!second && i + 1 < children.size()) {
+            const ChildRecord& next = children[i + 1];
+            if (next.population == c.population && next.child_index == c.child_index + 1 && next.father == c.father &&
+                next.mother == c.mother) {
+                pair.second_child = next.chromosome;
+                pair.write_second = true;
+                ++i;
+            }
+        }
+        pairs.push_back(pair);
+    }
+    return pairs;
+}
+
 void check_ga_parameters(const Batch& batch, const GaParameters& parameters) {
     if (parameters.populations.size() != batch.shape().populations) {
         throw InputError("GA parameters: settings for " + std::to_string(parameters.populations.size()) +

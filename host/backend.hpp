@@ -39,6 +39,9 @@ struct GaParameters {
 // probability `rate`): skip k is the count of entries <= a uniform 31-bit word. Integers, so every backend
 // mutates the same genes.
 std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes);
+// 1 / log2(1 - rate) for the rate a table's first threshold holds, 0 where that is not finite: the kernels'
+// first guess of a skip, which they then check against the table (kernels/ga_ops.h).
+float mutation_skip_scale(std::uint32_t first_threshold);
 
 // One child of one generation: it overwrites slot `chromosome` of its population with the offspring of the
 // survivors `father` and `mother`. Children 2i and 2i+1 of a population are siblings: the same pair, the same
@@ -50,6 +53,21 @@ struct ChildRecord {
     std::uint32_t mother;
     std::uint32_t child_index;   // within its population this generation
 };
+
+// Siblings bred together: one read of the parents and one set of pair draws for both children (kernels/ga_ops.h).
+struct BredPair {
+    std::uint32_t population;
+    std::uint32_t first_child;    // slot of child 2k, or of nothing when !write_first
+    std::uint32_t second_child;   // slot of child 2k+1, or of nothing when !write_second
+    std::uint32_t father;
+    std::uint32_t mother;
+    std::uint32_t index;          // k
+    bool write_first;
+    bool write_second;
+};
+// Children 2k and 2k+1 of the same parents, adjacent in `children`, become one pair; any other child a pair of
+// its own with one child written. Order kept, so pairs stay grouped by ascending population.
+std::vector<BredPair> pair_siblings(std::span<const ChildRecord> children);
 
 // One chromosome copied over another, genes and cost: an island's migrant.
 struct Migration {

@@ -11,6 +11,9 @@
 //   GA_STORE_GENE(slot, g, value, mask)   gene g of `slot` = value, in the lanes where mask holds
 //   GA_TARGET(i)                  float: value i of the population's targets row (base pose, then originals)
 //   GA_MUTATION_THRESHOLD(i)      lane_uint: threshold i (lane_uint) of the population's mutation table
+//   GA_OVERLAY_CLEAR(child), GA_OVERLAY_STORE(child, g, bits, mask), GA_OVERLAY_LOAD(child, g)
+//                                 a pair's scratch, per child (0 or 1) and gene: the bits of a mutated value, or
+//                                 GA_NOT_MUTATED; g is lane_uint for a store, uint for a load
 //   GA_CONTEXT_PARAM, GA_CONTEXT_ARG   how the data reaches the functions (nothing in GLSL)
 #ifndef POPENGINE_KERNELS_GA_OPS_H
 #define POPENGINE_KERNELS_GA_OPS_H
@@ -20,12 +23,16 @@
 #include "lanes.h"
 #include "philox.h"
 
+// An overlay entry no mutation wrote: a NaN's bits, which no mutated value has.
+const uint GA_NOT_MUTATED = 0xFFFFFFFFu;
+
 // What every lane shares: one population's settings this generation.
 struct GaUniforms {
     uint mating;          // MATING_*
     float blend_rate;     // b of Eq. 3; negative: drawn per gene
     float gene_range;     // m: initial and mutated genes are uniform in [-m, m)
     uint random_stream;   // the population's name among every process's populations
+    float skip_scale;     // 1 / log2(1 - mutation rate) (mutation_skip_scale()): ga_mutation_skip's first guess
     uint key_x;           // the seed's low and high words
     uint key_y;
     uint generation;
@@ -45,8 +52,7 @@ struct GaPair {
 // How many genes to pass over before the next mutated one: the count of the geometric distribution's cumulative
 // thresholds <= a 31-bit word, exact in integers so every backend mutates the same genes. A branch-free binary
 // search: the thresholds ascend, so the count grows by each power of two whose last entry is still <= the word.
-KERNEL_FN lane_uint ga_mutation_skip(GA_CONTEXT_PARAM lane_uint word) {
-    lane_uint u = word >> 1u;
+KERNEL_FN lane_uint ga_mutation_skip_search(GA_CONTEXT_PARAM lane_uint u) {
     lane_uint count = lanes_u(0u);
     uint first_step = 1u;   // the largest power of two <= GA_GENES
     while (first_step * 2u <= GA_GENES) first_step *= 2u;
@@ -59,55 +65,68 @@ KERNEL_FN lane_uint ga_mutation_skip(GA_CONTEXT_PARAM lane_uint word) {
     return count;
 }
 
-// A child's mutation stream: words drawn in order, two per mutation (its value, then the skip to the next).
-struct GaMutation {
-    PhiloxBlock counter;    // (block, child index, random stream, tag)
-    PhiloxBlock words;
-    lane_uint next_word;    // 0 to 3
-    lane_uint next_gene;    // the next gene it mutates; GA_GENES or more: none left
-};
-
-KERNEL_FN lane_uint ga_mutation_word(GaMutation m) {
-    return lane_select(m.next_word == 0u, m.words.x,
-                       lane_select(m.next_word == 1u, m.words.y, lane_select(m.next_word == 2u, m.words.z, m.words.w)));
+// Threshold `shifted - 2` of the table, with sentinels past its ends: before it every word passes (0), after it
+// none does (0xFFFFFFFF).
+KERNEL_FN lane_uint ga_threshold_around(GA_CONTEXT_PARAM lane_uint shifted) {
+    lane_uint t = GA_MUTATION_THRESHOLD(lane_min(lane_max(shifted, lanes_u(2u)) - 2u, lanes_u(GA_GENES - 1u)));
+    t = lane_select(shifted < 2u, lanes_u(0u), t);
+    return lane_select(shifted >= GA_GENES + 2u, lanes_u(0xFFFFFFFFu), t);
 }
 
-// Moves the stream on by a word in the lanes where `where` holds.
-KERNEL_FN GaMutation ga_mutation_advance(GaUniforms u, GaMutation m, lane_mask where) {
-    m.next_word = m.next_word + lane_select(where, lanes_u(1u), lanes_u(0u));
-    lane_mask wrap = m.next_word == 4u;
-    if (lane_any(wrap)) {
-        m.counter.x = m.counter.x + lane_select(wrap, lanes_u(1u), lanes_u(0u));
-        PhiloxBlock fresh = philox_block(m.counter, u.key_x, u.key_y);
-        m.words.x = lane_select(wrap, fresh.x, m.words.x);
-        m.words.y = lane_select(wrap, fresh.y, m.words.y);
-        m.words.z = lane_select(wrap, fresh.z, m.words.z);
-        m.words.w = lane_select(wrap, fresh.w, m.words.w);
-        m.next_word = lane_select(wrap, lanes_u(0u), m.next_word);
+// The same count, found faster: the inverse of the distribution, log2(p) / log2(1 - rate) with p = 1 - u / 2^31
+// (skip_scale = 1 / log2(1 - rate)), lands within a gene of it. With the four thresholds around the guess g, the
+// count is g - 1 plus those of T[g - 1], T[g] that are <= u, exactly when T[g - 2] <= u < T[g + 1]; lanes the
+// guess missed by more (lane_log2 is an approximation on some builds) take the search.
+KERNEL_FN lane_uint ga_mutation_skip(GA_CONTEXT_PARAM float skip_scale, lane_uint word) {
+    lane_uint u = word >> 1u;
+    lane_float p = lane_to_float(lanes_u(0x80000000u) - u) * (1.0f / 2147483648.0f);
+    lane_float inverse = lane_min(lane_log2(p) * skip_scale, lanes_f(float(GA_GENES)));
+    lane_uint guess = lane_to_uint(lane_max(inverse, lanes_f(0.0f)));
+    lane_uint below_below = ga_threshold_around(GA_CONTEXT_ARG guess);
+    lane_uint below = ga_threshold_around(GA_CONTEXT_ARG guess + 1u);
+    lane_uint at = ga_threshold_around(GA_CONTEXT_ARG guess + 2u);
+    lane_uint above = ga_threshold_around(GA_CONTEXT_ARG guess + 3u);
+    lane_uint count = guess - 1u + lane_select(below <= u, lanes_u(1u), lanes_u(0u)) +
+                      lane_select(at <= u, lanes_u(1u), lanes_u(0u));
+    lane_mask exact = below_below <= u && above > u;
+    if (lane_any(!exact)) count = lane_select(exact, count, ga_mutation_skip_search(GA_CONTEXT_ARG u));
+    return count;
+}
+
+// A child's mutations, drawn before its genes: its stream's words in order are the first skip, then for each
+// mutation its value and the skip to the next; gene positions are the skips' running sums. Every lane spends two
+// words per mutation, so the stream moves in step across lanes; the loop runs until every lane has passed the
+// last gene. Each mutated value lands in the child's overlay (GA_OVERLAY_STORE), where the gene loop finds it.
+KERNEL_FN void ga_draw_mutations(GA_CONTEXT_PARAM GaUniforms u, uint child, lane_uint child_index) {
+    GA_OVERLAY_CLEAR(child);
+    PhiloxBlock counter = philox_counter(lanes_u(0u), child_index, lanes_u(u.random_stream),
+                                         lanes_u(stream_tag(u.generation, PURPOSE_MUTATION)));
+    PhiloxBlock words = philox_block(counter, u.key_x, u.key_y);
+    lane_uint position = ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, words.x);
+    uint word = 1u;
+    while (lane_any(position < GA_GENES)) {
+        lane_mask mutates = position < GA_GENES;
+        lane_float value = philox_symmetric(philox_word(words, word % 4u), u.gene_range);
+        GA_OVERLAY_STORE(child, position, lane_float_to_bits(value), mutates);
+        word += 1u;
+        if (word % 4u == 0u) {
+            counter.x = lanes_u(word / 4u);
+            words = philox_block(counter, u.key_x, u.key_y);
+        }
+        lane_uint next = position + 1u + ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, philox_word(words, word % 4u));
+        position = lane_select(mutates, next, position);
+        word += 1u;
+        if (word % 4u == 0u) {
+            counter.x = lanes_u(word / 4u);
+            words = philox_block(counter, u.key_x, u.key_y);
+        }
     }
-    return m;
 }
 
-KERNEL_FN GaMutation ga_mutation_begin(GA_CONTEXT_PARAM GaUniforms u, lane_uint child) {
-    GaMutation m;
-    m.counter = philox_counter(lanes_u(0u), child, lanes_u(u.random_stream),
-                               lanes_u(stream_tag(u.generation, PURPOSE_MUTATION)));
-    m.words = philox_block(m.counter, u.key_x, u.key_y);
-    m.next_gene = ga_mutation_skip(GA_CONTEXT_ARG m.words.x);
-    m.next_word = lanes_u(1u);
-    return m;
-}
-
-// Gene i after mutation: a fresh uniform value where the stream says gene i mutates.
-KERNEL_FN lane_float ga_mutated(GA_CONTEXT_PARAM GaUniforms u, uint i, lane_float gene, KERNEL_INOUT(GaMutation) m) {
-    lane_mask hit = m.next_gene == i;
-    if (lane_any(hit)) {
-        gene = lane_select(hit, philox_symmetric(ga_mutation_word(m), u.gene_range), gene);
-        m = ga_mutation_advance(u, m, hit);
-        m.next_gene = lane_select(hit, ga_mutation_skip(GA_CONTEXT_ARG ga_mutation_word(m)) + (i + 1u), m.next_gene);
-        m = ga_mutation_advance(u, m, hit);
-    }
-    return gene;
+// Gene i of a child after mutation: its overlay's value where it mutates.
+KERNEL_FN lane_float ga_mutated(GA_CONTEXT_PARAM uint child, uint i, lane_float gene) {
+    lane_uint overlay = GA_OVERLAY_LOAD(child, i);
+    return lane_select(overlay == GA_NOT_MUTATED, gene, lane_bits_to_float(overlay));
 }
 
 // Block `block` of a pair's draws: two crossover cuts, or uniform-crossover masks, or blend factors, in order.
@@ -125,8 +144,8 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
     lane_uint first_cut = lane_min(draws.x % (GA_GENES + 1u), draws.y % (GA_GENES + 1u));
     lane_uint second_cut = lane_max(draws.x % (GA_GENES + 1u), draws.y % (GA_GENES + 1u));
     lane_uint crossover_mask = lanes_u(0u);
-    GaMutation first_mutation = ga_mutation_begin(GA_CONTEXT_ARG u, pair.index * 2u);
-    GaMutation second_mutation = ga_mutation_begin(GA_CONTEXT_ARG u, pair.index * 2u + 1u);
+    ga_draw_mutations(GA_CONTEXT_ARG u, 0u, pair.index * 2u);
+    ga_draw_mutations(GA_CONTEXT_ARG u, 1u, pair.index * 2u + 1u);
     lane_float first_pose[GA_POSE_SIZE];
     lane_float second_pose[GA_POSE_SIZE];
     for (uint t = 0u; t < GA_TRANSFORMS; ++t) {
@@ -164,8 +183,8 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
                 first = lane_select(other, mother, father);
                 second = lane_select(other, father, mother);
             }
-            first = ga_mutated(GA_CONTEXT_ARG u, i, first, first_mutation);
-            second = ga_mutated(GA_CONTEXT_ARG u, i, second, second_mutation);
+            first = ga_mutated(GA_CONTEXT_ARG 0u, i, first);
+            second = ga_mutated(GA_CONTEXT_ARG 1u, i, second);
             GA_STORE_GENE(pair.first_child, i, first, pair.write_first);
             GA_STORE_GENE(pair.second_child, i, second, pair.write_second);
             float original = GA_TARGET(GA_TRANSFORMS + i);

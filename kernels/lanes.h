@@ -24,8 +24,20 @@ KERNEL_FN bool lane_any(lane_mask m) { return m; }
 KERNEL_FN lane_float lanes_f(float x) { return x; }
 KERNEL_FN lane_uint lanes_u(uint x) { return x; }
 KERNEL_FN lane_float lane_to_float(lane_uint x) { return float(x); }
+KERNEL_FN lane_uint lane_to_uint(lane_float x) { return uint(x); }
+KERNEL_FN lane_uint lane_float_to_bits(lane_float x) { return floatBitsToUint(x); }
+KERNEL_FN lane_float lane_bits_to_float(lane_uint x) { return uintBitsToFloat(x); }
+// The 64-bit product of a and b as its high and low words (GLSL's umulExtended).
+KERNEL_FN void lane_mul_wide(uint a, lane_uint b, KERNEL_OUT(lane_uint) high, KERNEL_OUT(lane_uint) low) {
+    high = mul_hi(a, b);
+    low = a * b;
+}
 KERNEL_FN lane_uint lane_min(lane_uint a, lane_uint b) { return min(a, b); }
 KERNEL_FN lane_uint lane_max(lane_uint a, lane_uint b) { return max(a, b); }
+KERNEL_FN lane_float lane_min(lane_float a, lane_float b) { return min(a, b); }
+KERNEL_FN lane_float lane_max(lane_float a, lane_float b) { return max(a, b); }
+// An estimate only: kernels use it where an exact check follows, so builds may compute it differently.
+KERNEL_FN lane_float lane_log2(lane_float x) { return log2(x); }
 #endif
 
 #endif

@@ -29,10 +29,12 @@ KERNEL_FN PhiloxBlock philox_counter(lane_uint x, lane_uint y, lane_uint z, lane
 }
 
 KERNEL_FN PhiloxBlock philox_round(PhiloxBlock c, uint key_x, uint key_y) {
-    lane_uint lo0 = PHILOX_M0 * c.x;
-    lane_uint hi0 = mul_hi(PHILOX_M0, c.x);
-    lane_uint lo1 = PHILOX_M1 * c.z;
-    lane_uint hi1 = mul_hi(PHILOX_M1, c.z);
+    lane_uint hi0;
+    lane_uint lo0;
+    lane_uint hi1;
+    lane_uint lo1;
+    lane_mul_wide(PHILOX_M0, c.x, hi0, lo0);
+    lane_mul_wide(PHILOX_M1, c.z, hi1, lo1);
     return philox_counter(hi1 ^ c.y ^ key_x, lo1, hi0 ^ c.w ^ key_y, lo0);
 }
 

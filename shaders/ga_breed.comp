@@ -20,7 +20,8 @@ layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; 
 // chunk); then the pair's index in its population and which children to write (bit 0 first, bit 1 second).
 layout(std430, binding = 4) readonly buffer Pairs { uvec4 pairs[]; };
 // Per population two uvec4: mating, blend rate bits (negative: drawn per gene), gene range bits, mutation table
-// offset; then the population's random stream (its index across every process of an island model).
+// offset; then the population's random stream (its index across every process of an island model) and the bits
+// of its mutation_skip_scale().
 layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
 layout(std430, binding = 6) readonly buffer MutationSkips { uint mutation_skips[]; };
@@ -52,6 +53,11 @@ uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TI
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) genes[gene_at(slot, g)] = value
 #define GA_TARGET(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) mutation_skips[mutation_table + (i)]
+// Each invocation's two children's mutations, drawn before their genes (kernels/ga_ops.h).
+uint overlay[2u * GENES];
+#define GA_OVERLAY_CLEAR(child) for (uint g = 0u; g < GENES; ++g) overlay[(child) * GENES + g] = GA_NOT_MUTATED
+#define GA_OVERLAY_STORE(child, g, bits, mask) if (mask) overlay[(child) * GENES + (g)] = bits
+#define GA_OVERLAY_LOAD(child, g) overlay[(child) * GENES + (g)]
 #define GA_CONTEXT_PARAM
 #define GA_CONTEXT_ARG
 #include "ga_ops.h"
@@ -77,6 +83,7 @@ void main() {
     u.blend_rate = uintBitsToFloat(setting.y);
     u.gene_range = uintBitsToFloat(setting.z);
     u.random_stream = settings[2u * population + 1u].x;
+    u.skip_scale = uintBitsToFloat(settings[2u * population + 1u].y);
     u.key_x = push.key_low;
     u.key_y = push.key_high;
     u.generation = dispatch.generation;

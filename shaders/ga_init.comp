@@ -39,6 +39,9 @@ uint target_row;
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) GA_GENE(slot, g) = value
 #define GA_TARGET(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) 0u
+#define GA_OVERLAY_CLEAR(child)
+#define GA_OVERLAY_STORE(child, g, bits, mask)
+#define GA_OVERLAY_LOAD(child, g) GA_NOT_MUTATED
 #define GA_CONTEXT_PARAM
 #define GA_CONTEXT_ARG
 #include "ga_ops.h"

@@ -1,14 +1,17 @@
-// The CPU backend: the kernels of kernels/ run over the same tile order as the shaders, a tile per task on
-// every core, the lanes of a tile vectorised by the compiler.
+// The CPU backend: the GA kernels of kernels/ga_ops.h in SIMD lanes (backends/cpu_ga_lanes.cpp), 16 pairs,
+// candidates or chromosomes of one population per call, the calls spread over every core.
 #include <unistd.h>
 
+#include <limits>
 #include <limits>
 #include <sstream>
 #include <thread>
 
 #include "backend.hpp"
 #include "backends/ql_learners.hpp"
+#include "backends/ql_learners.hpp"
 #include "errors.hpp"
+#include "backends/cpu_ga_lanes.hpp"
 #include "kernel_math.hpp"
 #include "thread_pool.hpp"
 
@@ -36,89 +39,46 @@ public:
     GaParameters ga;
 };
 
-// The learnt values of one chromosome accumulate gene by gene, as in the shaders.
-class RunningCost {
-public:
-    RunningCost(const Targets& targets, std::uint32_t population)
-        : row_(targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride()),
-          transforms_(targets.transforms),
-          kind_(static_cast<uint>(targets.cost)) {
-        std::copy(row_, row_ + transforms_, pose_);
-    }
-
-    // Genes arrive in order, g = 0, 1, ...: the transform cycles without a division per gene.
-    void add(uint g, float gene) {
-        float& learnt = pose_[transform_];
-        transform_ = transform_ + 1 == transforms_ ? 0 : transform_ + 1;
-        learnt += gene;
-        sum_ += kernel::cost_term(kind_, learnt, row_[transforms_ + g]);
-    }
-    float finish(uint genes) const { return kernel::cost_finish(kind_, sum_, genes); }
-
-private:
-    const float* row_;
-    uint transforms_;
-    uint kind_;
-    float pose_[64];   // Targets::validate allows at most 64 transforms; no allocation per child
-    uint transform_ = 0;
-    float sum_ = 0.0f;
-};
-
-glm::uvec2 philox_key(std::uint64_t seed) { return {std::uint32_t(seed), std::uint32_t(seed >> 32)}; }
-
-// The binary search of ga_breed.comp over one setting's thresholds.
-uint mutation_skip(const std::uint32_t* thresholds, uint genes, uint word) {
-    const uint u = word >> 1u;
-    uint low = 0;
-    uint high = genes;
-    while (low < high) {
-        const uint middle = (low + high) / 2u;
-        if (thresholds[middle] <= u) low = middle + 1u;
-        else high = middle;
-    }
-    return low;
+// What the lane kernels of population p read and write.
+cpu_lanes::PopulationView view_of(CpuBatch& batch, std::uint32_t population) {
+    const Targets& targets = batch.targets();
+    const std::uint32_t table = batch.ga.populations.empty() ? 0 : batch.ga.populations[population].mutation_table;
+    return {batch.genes.data() + batch.layout().gene(population, 0, 0),
+            targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride(),
+            batch.ga.mutation_skips.data() + table, batch.layout().genes, targets.transforms,
+            static_cast<std::uint32_t>(targets.cost)};
 }
 
-// Costs up to kLanes consecutive chromosomes of one population at once: their genes are first transposed into
-// gene-major lanes, then summed lane by lane for each gene, so the compiler vectorises across chromosomes while
-// each chromosome's sum keeps the shaders' order.
-constexpr std::uint32_t kLanes = 8;
+cpu_lanes::PopulationDraws draws_of(const CpuBatch& batch, std::uint32_t population, std::uint32_t generation) {
+    const PopulationGaSettings& s = batch.ga.populations[population];
+    const float skip_scale = mutation_skip_scale(batch.ga.mutation_skips[s.mutation_table]);
+    return {s.mating, s.blend_rate, s.gene_range, s.random_stream, skip_scale, batch.ga.seed, generation};
+}
 
-template <uint kCost>
-void evaluate_block(CpuBatch& batch, std::uint32_t population, std::uint32_t first, uint lanes, std::vector<float>& transposed) {
-    const TileLayout& layout = batch.layout();
-    const Targets& targets = batch.targets();
-    const uint transforms = targets.transforms;
-    const uint genes = layout.genes;
-    const float* row = targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride();
-    const float* block = batch.genes.data() + layout.gene(population, first, 0);
-    transposed.resize(std::size_t(genes) * kLanes);
-    for (uint lane = 0; lane < kLanes; ++lane) {
-        const float* chromosome = block + std::size_t(lane < lanes ? lane : 0) * genes;
-        for (uint g = 0; g < genes; ++g) transposed[std::size_t(g) * kLanes + lane] = chromosome[g];
-    }
+// Runs of at most kCpuLanes consecutive items of one population: (population, first item, count).
+struct LaneGroup {
+    std::uint32_t population;
+    std::uint32_t first;
+    std::uint32_t count;
+};
 
-    // Loops over a width the compiler cannot fold, so its loop vectoriser (not a full unroll into scalars)
-    // takes the lanes.
-    const uint width = transposed.size() / genes;
-    float pose[kLanes * 64];   // transforms x lanes; Targets::validate allows up to 64 transforms
-    float sum[kLanes] = {};
-    for (uint t = 0; t < transforms; ++t)
-        for (uint lane = 0; lane < width; ++lane) pose[t * kLanes + lane] = row[t];
-    for (uint g = 0; g < genes; g += transforms) {
-        for (uint t = 0; t < transforms; ++t) {
-            const float original = row[transforms + g + t];
-            const float* gene = transposed.data() + std::size_t(g + t) * kLanes;
-            float* learnt = pose + t * kLanes;
-            for (uint lane = 0; lane < width; ++lane) {
-                learnt[lane] += gene[lane];
-                sum[lane] += kernel::cost_term(kCost, learnt[lane], original);
-            }
-        }
+std::vector<LaneGroup> lane_groups(std::uint32_t populations, std::uint32_t per_population) {
+    std::vector<LaneGroup> groups;
+    for (std::uint32_t p = 0; p < populations; ++p)
+        for (std::uint32_t first = 0; first < per_population; first += cpu_lanes::kCpuLanes)
+            groups.push_back({p, first, std::min(cpu_lanes::kCpuLanes, per_population - first)});
+    return groups;
+}
+
+std::vector<LaneGroup> lane_groups(std::span<const BredPair> pairs) {
+    std::vector<LaneGroup> groups;
+    for (std::uint32_t i = 0; i < pairs.size(); ++i) {
+        const bool extends = !groups.empty() && groups.back().population == pairs[i].population &&
+                             groups.back().count < cpu_lanes::kCpuLanes;
+        if (extends) ++groups.back().count;
+        else groups.push_back({pairs[i].population, i, 1});
     }
-    for (uint lane = 0; lane < lanes; ++lane) {
-        batch.costs[layout.slot(population, first + lane)] = kernel::cost_finish(kCost, sum[lane], genes);
-    }
+    return groups;
 }
 
 class CpuBackend final : public Backend {
@@ -148,6 +108,11 @@ public:
             throw ResourceError("cpu backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
                                 " bytes; " + std::to_string(available) + " bytes of memory are available");
         }
+        // The lane kernels address a population's genes with 32-bit signed offsets (AVX-512 gathers).
+        if (std::uint64_t(shape.chromosomes) * shape.genes >= (std::uint64_t(1) << 31)) {
+            throw ResourceError("cpu backend: a population of " + std::to_string(shape.chromosomes) + " x " +
+                                std::to_string(shape.genes) + " genes exceeds 2^31 genes");
+        }
         return std::make_unique<CpuBatch>(shape, std::move(targets));
     }
 
@@ -162,18 +127,12 @@ public:
     void evaluate(Batch& batch, std::span<float> costs) override {
         CpuBatch& cpu = as_cpu(batch);
         batch.check_cost_span(costs);
-        const bool rmse = batch.targets().cost == CostKind::root_mean_square;
-        const std::uint32_t n = batch.shape().chromosomes;
-        const std::uint32_t blocks_per_population = (n + kLanes - 1) / kLanes;
-        pool_.parallel_for(std::uint64_t(batch.shape().populations) * blocks_per_population,
-                           [&](std::uint64_t begin, std::uint64_t end) {
-            std::vector<float> transposed;
-            for (std::uint64_t b = begin; b < end; ++b) {
-                const auto population = std::uint32_t(b / blocks_per_population);
-                const auto first = std::uint32_t(b % blocks_per_population) * kLanes;
-                const uint lanes = std::min(kLanes, n - first);
-                if (rmse) evaluate_block<kernel::COST_ROOT_MEAN_SQUARE>(cpu, population, first, lanes, transposed);
-                else evaluate_block<kernel::COST_MEAN_ABSOLUTE>(cpu, population, first, lanes, transposed);
+        const std::vector<LaneGroup> groups = lane_groups(batch.shape().populations, batch.shape().chromosomes);
+        pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t i = begin; i < end; ++i) {
+                const LaneGroup& group = groups[i];
+                cpu_lanes::chromosome_costs(view_of(cpu, group.population), group.first, group.count,
+                                            cpu.costs.data() + batch.layout().slot(group.population, group.first));
             }
         });
         slots_to_chromosome_major(batch.shape(), batch.layout(), cpu.costs, costs);
@@ -207,9 +166,29 @@ public:
         CpuBatch& cpu = as_cpu(batch);
         check_children(batch, children, child_costs);
         check_ga_parameters(batch, cpu.ga);
-        pool_.parallel_for(children.size(), [&](std::uint64_t begin, std::uint64_t end) {
-            for (std::uint64_t i = begin; i < end; ++i) child_costs[i] = breed_child(cpu, generation, children[i]);
+        const std::vector<BredPair> pairs = pair_siblings(children);
+        const std::vector<LaneGroup> groups = lane_groups(pairs);
+        pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            float pair_costs[2 * cpu_lanes::kCpuLanes];
+            for (std::uint64_t i = begin; i < end; ++i) {
+                const LaneGroup& group = groups[i];
+                const BredPair* first = pairs.data() + group.first;
+                if (i + 1 < end) {
+                    const LaneGroup& next = groups[i + 1];
+                    cpu_lanes::prefetch_parents(view_of(cpu, next.population), pairs.data() + next.first, next.count);
+                }
+                cpu_lanes::breed_pairs(view_of(cpu, group.population), draws_of(cpu, group.population, generation),
+                                       first, group.count, pair_costs);
+                for (std::uint32_t k = 0; k < group.count; ++k) {
+                    const TileLayout& layout = batch.layout();
+                    if (first[k].write_first) cpu.costs[layout.slot(group.population, first[k].first_child)] = pair_costs[2 * k];
+                    if (first[k].write_second) cpu.costs[layout.slot(group.population, first[k].second_child)] = pair_costs[2 * k + 1];
+                }
+            }
         });
+        for (std::size_t i = 0; i < children.size(); ++i) {
+            child_costs[i] = cpu.costs[batch.layout().slot(children[i].population, children[i].chromosome)];
+        }
     }
 
     void migrate(Batch& batch, std::span<const Migration> migrations) override {
@@ -268,93 +247,21 @@ private:
 
     template <typename CandidateOf>
     void initial_population(CpuBatch& batch, CandidateOf candidate_of, bool write) {
-        const TileLayout& layout = batch.layout();
-        const BatchShape& shape = batch.shape();
-        const glm::uvec2 key = philox_key(batch.ga.seed);
-        pool_.parallel_for(shape.chromosome_count(), [&](std::uint64_t begin, std::uint64_t end) {
+        const std::vector<LaneGroup> groups = lane_groups(batch.shape().populations, batch.shape().chromosomes);
+        pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            std::uint32_t candidates[cpu_lanes::kCpuLanes];
+            std::uint32_t slots[cpu_lanes::kCpuLanes];
             for (std::uint64_t i = begin; i < end; ++i) {
-                const auto p = std::uint32_t(i / shape.chromosomes);
-                const auto c = std::uint32_t(i % shape.chromosomes);
-                const float range = batch.ga.populations[p].gene_range;
-                kernel::Stream stream = kernel::stream_begin(key, candidate_of(p, c), batch.ga.populations[p].random_stream,
-                                                             kernel::stream_tag(0u, kernel::PURPOSE_INITIAL_GENES));
-                RunningCost cost(batch.targets(), p);
-                for (uint g = 0; g < layout.genes; ++g) {
-                    const float gene = kernel::philox_symmetric(kernel::stream_word(stream), range);
-                    stream = kernel::stream_advance(stream);
-                    if (write) batch.genes[layout.gene(p, c, g)] = gene;
-                    cost.add(g, gene);
+                const LaneGroup& group = groups[i];
+                for (std::uint32_t k = 0; k < group.count; ++k) {
+                    candidates[k] = candidate_of(group.population, group.first + k);
+                    slots[k] = group.first + k;
                 }
-                batch.costs[layout.slot(p, c)] = cost.finish(layout.genes);
+                cpu_lanes::initial_candidates(view_of(batch, group.population), draws_of(batch, group.population, 0),
+                                              candidates, slots, group.count, write,
+                                              batch.costs.data() + batch.layout().slot(group.population, group.first));
             }
         });
-    }
-
-    // ga_breed.comp's main, for one child.
-    static float breed_child(CpuBatch& batch, std::uint32_t generation, const ChildRecord& child) {
-        const TileLayout& layout = batch.layout();
-        const uint genes = layout.genes;
-        const PopulationGaSettings& setting = batch.ga.populations[child.population];
-        const std::uint32_t* thresholds = batch.ga.mutation_skips.data() + setting.mutation_table;
-        const bool sibling = (child.child_index & 1u) == 1u;
-        const std::uint32_t father = sibling ? child.mother : child.father;
-        const std::uint32_t mother = sibling ? child.father : child.mother;
-        const glm::uvec2 key = philox_key(batch.ga.seed);
-
-        kernel::Stream pair = kernel::stream_begin(key, child.child_index >> 1u, setting.random_stream,
-                                                   kernel::stream_tag(generation, kernel::PURPOSE_PAIR_DRAWS));
-        uint first_cut = 0;
-        uint second_cut = 0;
-        if (setting.mating == kernel::MATING_TWO_POINT) {
-            first_cut = kernel::stream_word(pair) % (genes + 1u);
-            pair = kernel::stream_advance(pair);
-            second_cut = kernel::stream_word(pair) % (genes + 1u);
-            if (first_cut > second_cut) std::swap(first_cut, second_cut);
-        }
-        kernel::Stream mutation = kernel::stream_begin(key, child.child_index, setting.random_stream,
-                                                       kernel::stream_tag(generation, kernel::PURPOSE_MUTATION));
-        uint next_mutation = mutation_skip(thresholds, genes, kernel::stream_word(mutation));
-        mutation = kernel::stream_advance(mutation);
-
-        RunningCost cost(batch.targets(), child.population);
-        // Consecutive genes of one chromosome lie tile_width floats apart.
-        const std::size_t stride = layout.tile_width;
-        const float* father_genes = batch.genes.data() + layout.gene(child.population, father, 0);
-        const float* mother_genes = batch.genes.data() + layout.gene(child.population, mother, 0);
-        float* child_genes = batch.genes.data() + layout.gene(child.population, child.chromosome, 0);
-        uint mask = 0;
-        for (uint i = 0; i < genes; ++i) {
-            const float from_father = father_genes[i * stride];
-            const float from_mother = mother_genes[i * stride];
-            float gene;
-            if (setting.mating == kernel::MATING_TWO_POINT) {
-                gene = kernel::crossover_takes_other(i, first_cut, second_cut) ? from_mother : from_father;
-            } else if (setting.mating == kernel::MATING_UNIFORM) {
-                if (i % 32u == 0u) {
-                    mask = kernel::stream_word(pair);
-                    pair = kernel::stream_advance(pair);
-                }
-                gene = ((mask >> (i % 32u)) & 1u) == 1u ? from_mother : from_father;
-            } else {
-                float b = setting.blend_rate;
-                if (b < 0.0f) {
-                    b = kernel::philox_unit_float(kernel::stream_word(pair));
-                    pair = kernel::stream_advance(pair);
-                }
-                gene = kernel::blend(b, from_father, from_mother);
-            }
-            if (i == next_mutation) {
-                gene = kernel::philox_symmetric(kernel::stream_word(mutation), setting.gene_range);
-                mutation = kernel::stream_advance(mutation);
-                next_mutation = i + 1u + mutation_skip(thresholds, genes, kernel::stream_word(mutation));
-                mutation = kernel::stream_advance(mutation);
-            }
-            child_genes[i * stride] = gene;
-            cost.add(i, gene);
-        }
-        const float result = cost.finish(genes);
-        batch.costs[layout.slot(child.population, child.chromosome)] = result;
-        return result;
     }
 
     ThreadPool pool_;

@@ -2,11 +2,13 @@
 // device's binding, allocation and workgroup-count limits; work is recorded once per batch and resubmitted.
 #include <algorithm>
 #include <bit>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <sstream>
 
 #include "backend.hpp"
+#include "backends/ql_learners.hpp"
 #include "backends/ql_learners.hpp"
 #include "backends/shaders.hpp"
 #include "errors.hpp"
@@ -17,14 +19,27 @@
 namespace pe {
 namespace {
 
+// Test seam: POPENGINE_CAP_BINDING_BYTES, POPENGINE_CAP_ALLOCATION_BYTES and POPENGINE_CAP_WORKGROUPS lower the
+// device's limits as the tile plan sees them, so that small batches take the chunked, several-buffer paths of
+// large ones.
+std::uint64_t capped(const char* variable, std::uint64_t limit) {
+    const char* value = std::getenv(variable);
+    if (!value) return limit;
+    return std::min<std::uint64_t>(limit, std::strtoull(value, nullptr, 10));
+}
+
+DeviceLimitsForTiles tile_limits(const vk::DeviceInfo& info) {
+    return {capped("POPENGINE_CAP_BINDING_BYTES", info.max_storage_buffer_range),
+            capped("POPENGINE_CAP_ALLOCATION_BYTES", info.max_allocation_bytes),
+            info.min_storage_buffer_offset_alignment,
+            std::uint32_t(capped("POPENGINE_CAP_WORKGROUPS", info.max_workgroup_count_x))};
+}
+
 class VulkanBatch final : public Batch {
 public:
     VulkanBatch(vk::Context& context, const BatchShape& shape, Targets targets_in)
         : Batch(shape, std::move(targets_in), 0) {
-        const vk::DeviceInfo& info = context.device_info();
-        plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()},
-                          {info.max_storage_buffer_range, info.max_allocation_bytes,
-                           info.min_storage_buffer_offset_alignment, info.max_workgroup_count_x},
+        plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()}, tile_limits(context.device_info()),
                           layout().tiles_per_population);
         for (std::uint64_t tiles : plan.segment_tiles) gene_segments.emplace_back(context, tiles * gene_tile_bytes(), vk::MemoryUse::device);
         costs = vk::Buffer(context, layout().slots() * 4, vk::MemoryUse::readback);
@@ -57,9 +72,9 @@ public:
     vk::Buffer ga_settings;
     vk::Buffer mutation_skips;
     vk::Buffer chosen;                          // write_initial_population's candidate per slot
-    vk::Buffer children;                        // a region per chunk, `children_capacity` records each
+    vk::Buffer children;                        // pair records (kPairRecordBytes), a region per chunk
     vk::Buffer breed_dispatch;                  // a GaBreedDispatch per chunk, `dispatch_stride` apart
-    std::vector<std::uint64_t> children_offset; // first record of each chunk's region
+    std::vector<std::uint64_t> children_offset; // where each chunk's region starts, in 16-byte units
     std::uint64_t dispatch_stride = 0;
     std::map<std::uint32_t, std::unique_ptr<vk::Sequence>> score_sequences;   // by round
     std::unique_ptr<vk::Sequence> write_sequence;
@@ -75,6 +90,9 @@ public:
     std::unique_ptr<vk::Sequence> migrate_sequence;
     std::unique_ptr<vk::Sequence> scatter_sequence;
 };
+
+// ga_breed.comp's pair record: two uvec4.
+constexpr std::uint64_t kPairRecordBytes = 32;
 
 std::uint64_t round_up(std::uint64_t value, std::uint64_t multiple) { return (value + multiple - 1) / multiple * multiple; }
 
@@ -153,7 +171,10 @@ public:
         for (const PopulationGaSettings& s : parameters.populations) {
             settings.insert(settings.end(), {s.mating, std::bit_cast<std::uint32_t>(s.blend_rate),
                                              std::bit_cast<std::uint32_t>(s.gene_range), s.mutation_table,
-                                             s.random_stream, 0, 0, 0});
+                                             s.random_stream,
+                                             std::bit_cast<std::uint32_t>(
+                                                 mutation_skip_scale(parameters.mutation_skips[s.mutation_table])),
+                                             0, 0});
         }
         vb.ga_settings = upload_buffer(settings.data(), settings.size() * 4);
         vb.mutation_skips = upload_buffer(parameters.mutation_skips.data(), parameters.mutation_skips.size() * 4);
@@ -164,7 +185,7 @@ public:
         vb.children_offset.clear();
         for (const TileChunk& chunk : vb.plan.chunks) {
             vb.children_offset.push_back(records);
-            records += round_up(std::uint64_t(chunk.tiles) * batch.layout().tile_width * 16, alignment) / 16;
+            records += round_up(std::uint64_t(chunk.tiles) * batch.layout().tile_width * kPairRecordBytes, alignment) / 16;
         }
         vb.children = vk::Buffer(context_, records * 16, vk::MemoryUse::upload);
         vb.dispatch_stride = round_up(sizeof(shaders::GaBreedDispatch), alignment);
@@ -204,19 +225,24 @@ public:
         const TileLayout& layout = batch.layout();
         auto* records = static_cast<std::uint32_t*>(vb.children.mapped());
         auto* dispatch = static_cast<std::uint8_t*>(vb.breed_dispatch.mapped());
+        const std::vector<BredPair> pairs = pair_siblings(children);
         std::size_t next = 0;
         for (std::size_t k = 0; k < vb.plan.chunks.size(); ++k) {
             const TileChunk& chunk = vb.plan.chunks[k];
             const std::uint64_t first_slot = chunk.first_tile * layout.tile_width;
             const std::uint64_t end_population = (chunk.first_tile + chunk.tiles) / layout.tiles_per_population;
             std::uint32_t count = 0;
-            for (; next < children.size() && children[next].population < end_population; ++next, ++count) {
-                const ChildRecord& c = children[next];
-                std::uint32_t* record = records + (vb.children_offset[k] + count) * 4;
-                record[0] = std::uint32_t(layout.slot(c.population, c.chromosome) - first_slot);
-                record[1] = std::uint32_t(layout.slot(c.population, c.father) - first_slot);
-                record[2] = std::uint32_t(layout.slot(c.population, c.mother) - first_slot);
-                record[3] = c.child_index;
+            for (; next < pairs.size() && pairs[next].population < end_population; ++next, ++count) {
+                const BredPair& pair = pairs[next];
+                auto slot = [&](std::uint32_t c) { return std::uint32_t(layout.slot(pair.population, c) - first_slot); };
+                std::uint32_t* record = records + (vb.children_offset[k] * 16 + std::uint64_t(count) * kPairRecordBytes) / 4;
+                record[0] = slot(pair.first_child);
+                record[1] = slot(pair.second_child);
+                record[2] = slot(pair.father);
+                record[3] = slot(pair.mother);
+                record[4] = pair.index;
+                record[5] = (pair.write_first ? 1u : 0u) | (pair.write_second ? 2u : 0u);
+                record[6] = record[7] = 0;
             }
             const shaders::GaBreedDispatch counts{
                 {(count + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, count, generation};

@@ -1,0 +1,209 @@
+// popengine_throughput: the GA's generation loop on the CPU and Vulkan backends beside the plain one-thread C++
+// loop of bench/peers.cpp and a STREAM-like triad, all in one process so that every ratio comes from the same
+// machine state. Whole motion (G = 150) at N = 320, 10^4, 10^5, 10^6, and the paper's clustered layout (25
+// populations of N = 320, G = 6); the paper's single N = 320 x 100-generation run end to end. Prints markdown.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "backend.hpp"
+#include "errors.hpp"
+#include "ga/ga.hpp"
+#include "motion/bundled.hpp"
+#include "peers.hpp"
+#include "stream.hpp"
+
+namespace pe::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double cpu_seconds() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) + 1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
+double median(std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    return values[values.size() / 2];
+}
+
+std::string mega(double rate) {
+    std::ostringstream out;
+    out << std::fixed << std::setprecision(2) << rate / 1e6 << " M";
+    return out.str();
+}
+
+std::string fixed(double value, int digits) {
+    std::ostringstream out;
+    out << std::fixed << std::setprecision(digits) << value;
+    return out.str();
+}
+
+// One engine at one size: evaluations/s of the generation loop and of the whole process, and the cores it kept busy.
+struct Measure {
+    double loop_rate = 0;
+    double run_rate = 0;
+    double cores = 0;
+    double run_ms = 0;
+};
+
+Measure time_popengine(Backend& backend, const motion::Reference& reference, const ga::Config& config) {
+    Clock::time_point loop_start, loop_end;
+    std::uint32_t last = 0;
+    const double cpu_before = cpu_seconds();
+    const auto started = Clock::now();
+    const ga::Result result = ga::run(backend, reference, config, [&](std::uint32_t generation, std::uint32_t) {
+        const auto now = Clock::now();
+        if (generation == 0) loop_start = now;
+        loop_end = now;
+        last = generation;
+    });
+    const double wall = std::chrono::duration<double>(Clock::now() - started).count();
+    Measure m;
+    const std::uint64_t populations = result.populations.size();
+    m.loop_rate = double(last) * config.children() * populations / std::chrono::duration<double>(loop_end - loop_start).count();
+    m.run_rate = double(result.evaluations) / wall;
+    m.cores = (cpu_seconds() - cpu_before) / wall;
+    m.run_ms = wall * 1e3;
+    return m;
+}
+
+Measure time_plain_loop(const WholeMotionCost& cost, std::uint32_t population, std::uint32_t generations, std::uint32_t seed) {
+    const double cpu_before = cpu_seconds();
+    const auto started = Clock::now();
+    const PeerRun run = plain_ga_loop(cost, population, generations, 0.05, seed);
+    const double wall = std::chrono::duration<double>(Clock::now() - started).count();
+    Measure m;
+    m.loop_rate = run.evaluations_per_second();
+    m.run_rate = double(run.evaluations + population) / wall;
+    m.cores = (cpu_seconds() - cpu_before) / wall;
+    m.run_ms = wall * 1e3;
+    return m;
+}
+
+Measure median_of(int repeats, const std::function<Measure()>& once) {
+    std::vector<Measure> runs;
+    for (int r = 0; r < repeats; ++r) runs.push_back(once());
+    auto pick = [&](double Measure::*field) {
+        std::vector<double> values;
+        for (const Measure& m : runs) values.push_back(m.*field);
+        return median(values);
+    };
+    return {pick(&Measure::loop_rate), pick(&Measure::run_rate), pick(&Measure::cores), pick(&Measure::run_ms)};
+}
+
+ga::Config whole_config(std::uint32_t population, std::uint32_t generations) {
+    ga::Config config;
+    config.population = population;
+    config.layout = ga::Layout::whole_motion;
+    config.acceptable_cost = 0.0;
+    config.max_generations = generations;
+    return config;
+}
+
+std::string lscpu_model() {
+    std::ifstream info("/proc/cpuinfo");
+    for (std::string line; std::getline(info, line);) {
+        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    }
+    return "unknown CPU";
+}
+
+int run(int repeats, bool quick) {
+    const motion::Reference reference = motion::extract_reference(motion::bundled_walk());
+    const WholeMotionCost cost(reference);
+    std::vector<std::unique_ptr<Backend>> backends;
+    backends.push_back(make_cpu_backend(0));
+    std::string vulkan_device = "unavailable";
+    try {
+        backends.push_back(make_vulkan_backend(std::nullopt));
+        vulkan_device = backends.back()->device_description();
+    } catch (const std::exception& error) {
+        vulkan_device = std::string("unavailable: ") + error.what();
+    }
+    const Bandwidth bandwidth = measure_bandwidth(std::size_t(1) << 29, std::thread::hardware_concurrency(), repeats);
+    const double bytes_per_evaluation = 3.0 * cost.genes() * 4;   // two parents read, the child written
+    const double roofline = bandwidth.triad_bytes_per_second / bytes_per_evaluation;
+
+    std::cout << "# popengine throughput\n\nMachine: " << lscpu_model() << ", " << std::thread::hardware_concurrency()
+              << " hardware threads; Vulkan: " << vulkan_device << ". Medians of " << repeats << " runs.\n"
+              << "STREAM-like triad, " << std::thread::hardware_concurrency() << " threads: "
+              << fixed(bandwidth.triad_bytes_per_second / 1e9, 1) << " GB/s, so a child that reads two parents and "
+              << "writes itself (3 x 150 x 4 bytes) is bounded at " << mega(roofline) << " evaluations/s.\n\n"
+              << "| layout | N | engine | loop evaluations/s | process evaluations/s | cores used | x plain loop | of roofline |\n"
+              << "|---|---|---|---|---|---|---|---|\n";
+    const std::vector<std::uint32_t> sizes = quick ? std::vector<std::uint32_t>{320, 10000}
+                                                   : std::vector<std::uint32_t>{320, 10000, 100000, 1000000};
+    for (const std::uint32_t n : sizes) {
+        const auto generations = std::uint32_t(std::clamp(4e6 / n, 3.0, 1000.0));
+        const Measure plain = median_of(repeats, [&] { return time_plain_loop(cost, n, generations, 1); });
+        auto row = [&](const std::string& engine, const Measure& m) {
+            std::cout << "| whole | " << n << " | " << engine << " | " << mega(m.loop_rate) << " | " << mega(m.run_rate)
+                      << " | " << fixed(m.cores, 2) << " | " << fixed(m.loop_rate / plain.loop_rate, 2) << "x | "
+                      << fixed(100.0 * m.loop_rate / roofline, 1) << "% |\n" << std::flush;
+        };
+        for (auto& backend : backends) {
+            if (std::uint64_t(n) * cost.genes() * 4 > backend->limits().max_binding_bytes) {
+                std::cout << "| whole | " << n << " | popengine " << backend->name()
+                          << " | refused: a population exceeds one storage binding | | | | |\n";
+                continue;
+            }
+            const auto backend_generations = backend->name() == "cpu" ? generations : std::max(3u, generations / 4);
+            row("popengine " + backend->name(),
+                median_of(repeats, [&] { return time_popengine(*backend, reference, whole_config(n, backend_generations)); }));
+        }
+        row("plain C++ loop (1 thread)", plain);
+    }
+    std::cout << "\n| the paper's clustered layout: 25 populations x N = 320, G = 6 | loop evaluations/s | cores used |\n|---|---|---|\n";
+    for (auto& backend : backends) {
+        ga::Config config = whole_config(320, 200);
+        config.layout = ga::Layout::clustered;
+        const Measure m = median_of(repeats, [&] { return time_popengine(*backend, reference, config); });
+        std::cout << "| popengine " << backend->name() << " | " << mega(m.loop_rate) << " | " << fixed(m.cores, 2) << " |\n";
+    }
+    std::cout << "\n| the paper's single run, N = 320 x 100 generations, end to end | ms |\n|---|---|\n";
+    for (auto& backend : backends) {
+        for (const ga::Layout layout : {ga::Layout::whole_motion, ga::Layout::clustered}) {
+            ga::Config config = whole_config(320, 100);
+            config.layout = layout;
+            ga::run(*backend, reference, config);   // warm: pipelines built
+            const Measure m = median_of(std::max(repeats, 5), [&] { return time_popengine(*backend, reference, config); });
+            std::cout << "| popengine " << backend->name() << ", " << ga::to_string(layout) << " | " << fixed(m.run_ms, 1) << " |\n";
+        }
+    }
+    const Measure plain = median_of(std::max(repeats, 5), [&] { return time_plain_loop(cost, 320, 100, 1); });
+    std::cout << "| plain C++ loop, whole | " << fixed(plain.run_ms, 1) << " |\n";
+    return 0;
+}
+
+}  // namespace
+}  // namespace pe::bench
+
+int main(int argc, char** argv) {
+    int repeats = 3;
+    bool quick = false;
+    for (int i = 1; i < argc; ++i) {
+        const std::string flag = argv[i];
+        if (flag == "--quick") quick = true;
+        else if (flag == "--repeats" && i + 1 < argc) repeats = std::max(1, std::atoi(argv[++i]));
+        else {
+            std::cerr << "usage: popengine_throughput [--repeats K] [--quick]\n";
+            return 2;
+        }
+    }
+    try {
+        return pe::bench::run(repeats, quick);
+    } catch (const std::exception& error) {
+        std::cerr << "popengine_throughput: " << error.what() << "\n";
+        return 1;
+    }
+}
