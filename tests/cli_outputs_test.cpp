@@ -288,4 +288,26 @@ TEST(CliOutputs, SigtermDuringLearnLeavesTheEarlierResultsAndNoTemporary) {
     EXPECT_EQ(snapshot(out), before);
 }
 
+// The user puts a file into the (empty) results folder while learn runs: the swap is refused at the end, the
+// folder kept as the user left it, and the message names no temporary folder (it is gone).
+TEST(CliOutputs, AResultsFolderFilledDuringTheRunIsLeftAsItIs) {
+    pe::test::TemporaryFolder folder("out_filled");
+    const fs::path out = folder.path() / "results";
+    fs::create_directories(out);
+    const fs::path log = folder.path().parent_path() / ("out_filled_" + std::to_string(::getpid()) + ".log");
+    const pid_t pid = start_cli("learn --backend cpu --ac 0 --mi 3000 --out " + out.string(), log);   // ~5 s
+    ASSERT_TRUE(wait_for([&] { return has_temporary(folder.path()); })) << read_all(log);
+    write(out / "mine.txt", "written during the run");
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    const std::string output = read_all(log);
+    fs::remove(log);
+    ASSERT_TRUE(WIFEXITED(status)) << output;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << output;
+    EXPECT_NE(output.find("was changed during the run"), std::string::npos) << output;
+    EXPECT_EQ(output.find(".partial-"), std::string::npos) << output;
+    EXPECT_EQ(snapshot(out), (std::map<std::string, std::string>{{"mine.txt", "written during the run"}}));
+    EXPECT_EQ(names_in(folder.path()), std::vector<std::string>{"results"});
+}
+
 }  // namespace
