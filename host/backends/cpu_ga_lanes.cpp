@@ -78,16 +78,6 @@ KERNEL_FN lane_float sqrt(lane_float x) {
     return x;
 }
 
-KERNEL_FN lane_float gather(const float* base, lane_uint index) {
-#if defined(__AVX512F__)
-    return (lane_float)_mm512_mask_i32gather_ps(_mm512_setzero_ps(), 0xFFFF, (__m512i)index, base, 4);
-#else
-    lane_float value;
-    for (int l = 0; l < kWidth; ++l) value[l] = base[index[l]];
-    return value;
-#endif
-}
-
 KERNEL_FN lane_uint gather(const std::uint32_t* base, lane_uint index) {
 #if defined(__AVX512F__)
     return (lane_uint)_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), 0xFFFF, (__m512i)index, base, 4);
@@ -98,28 +88,36 @@ KERNEL_FN lane_uint gather(const std::uint32_t* base, lane_uint index) {
 #endif
 }
 
-KERNEL_FN void scatter(float* base, lane_uint index, lane_float value, lane_mask mask) {
-#if defined(__AVX512F__)
-    _mm512_mask_i32scatter_ps(base, _mm512_movepi32_mask((__m512i)mask), (__m512i)index, (__m512)value, 4);
-#else
-    for (int l = 0; l < kWidth; ++l)
-        if (mask[l]) base[index[l]] = value[l];
-#endif
-}
-
 #include "../../kernels/common.h"
 #include "../../kernels/lanes.h"
 
-// What the accessors reach: the population, and a pair group's mutation overlays, lane-major ([child][gene][lane]).
+// A group's chromosomes staged lane-major: gene g of tile column c at tile[g * kTileColumns + c]. The kernels see
+// tile columns as slots, and this build names them lane-consecutively (a pair group's fathers in columns 0-15,
+// mothers in 16-31; its first children in 0-15 and second children in 16-31 of the child tile), so a gene of 16
+// lanes is one vector load or store; rows move in and out of tiles by 16 x 16 in-register transposes. The child
+// tile first holds the mutation overlays: child c's in columns 16c to 16c + 15.
+constexpr std::uint32_t kTileColumns = 2 * kCpuLanes;
+
 struct LaneContext {
     const PopulationView& view;
-    lane_uint* overlay;
+    const float* parents;   // tile
+    float* children;        // tile
 };
 
-KERNEL_FN void overlay_store(lane_uint* overlay, lane_uint gene, lane_uint bits, lane_mask mask) {
-    std::uint32_t* words = reinterpret_cast<std::uint32_t*>(overlay);
+KERNEL_FN lane_float tile_load(const float* tile, std::uint32_t g, lane_uint columns) {
+    lane_float value;
+    std::memcpy(&value, tile + std::size_t(g) * kTileColumns + columns[0], sizeof(value));
+    return value;
+}
+
+KERNEL_FN void tile_store(float* tile, std::uint32_t g, lane_uint columns, lane_float value) {
+    std::memcpy(tile + std::size_t(g) * kTileColumns + columns[0], &value, sizeof(value));
+}
+
+KERNEL_FN void overlay_store(float* tile, std::uint32_t child, lane_uint gene, lane_uint bits, lane_mask mask) {
+    std::uint32_t* words = reinterpret_cast<std::uint32_t*>(tile) + child * kCpuLanes;
     for (int l = 0; l < kWidth; ++l)
-        if (mask[l]) words[gene[l] * kWidth + l] = bits[l];
+        if (mask[l]) words[std::size_t(gene[l]) * kTileColumns + l] = bits[l];
 }
 
 #define GA_CONTEXT_PARAM const LaneContext &ctx,
@@ -128,15 +126,15 @@ KERNEL_FN void overlay_store(lane_uint* overlay, lane_uint gene, lane_uint bits,
 #define GA_TRANSFORMS ctx.view.transforms
 #define GA_COST_KIND ctx.view.cost_kind
 #define GA_POSE_SIZE 64
-#define GA_GENE(slot, g) gather(ctx.view.genes, (slot) * ctx.view.genes_per_chromosome + (g))
-#define GA_STORE_GENE(slot, g, value, mask) \
-    scatter(ctx.view.genes, (slot) * ctx.view.genes_per_chromosome + (g), value, mask)
+#define GA_GENE(slot, g) tile_load(ctx.parents, g, slot)
+// Every lane stores into the tile; stage_out writes only the rows whose lanes are masked in.
+#define GA_STORE_GENE(slot, g, value, mask) (static_cast<void>(mask), tile_store(ctx.children, g, slot, value))
 #define GA_TARGET(i) ctx.view.targets_row[i]
 #define GA_MUTATION_THRESHOLD(i) gather(ctx.view.thresholds, i)
 #define GA_OVERLAY_CLEAR(child) \
-    std::fill_n(ctx.overlay + std::size_t(child) * GA_GENES, GA_GENES, lanes_u(GA_NOT_MUTATED))
-#define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.overlay + std::size_t(child) * GA_GENES, g, bits, mask)
-#define GA_OVERLAY_LOAD(child, g) ctx.overlay[std::size_t(child) * GA_GENES + (g)]
+    for (std::uint32_t g = 0; g < GA_GENES; ++g) tile_store(ctx.children, g, lanes_u((child) * kCpuLanes), (lane_float)lanes_u(GA_NOT_MUTATED))
+#define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.children, child, g, bits, mask)
+#define GA_OVERLAY_LOAD(child, g) (lane_uint) tile_load(ctx.children, g, lanes_u((child) * kCpuLanes))
 #include "../../kernels/ga_ops.h"
 
 GaUniforms uniforms_of(const PopulationDraws& draws) {
@@ -159,29 +157,118 @@ lane_mask lanes_below(std::uint32_t count) {
     return mask;
 }
 
+lane_uint columns_from(std::uint32_t first) {
+    lane_uint columns;
+    for (int l = 0; l < kWidth; ++l) columns[l] = first + std::uint32_t(l);
+    return columns;
+}
+
+// One stage of the 16 x 16 transpose: rows i and i + b (bit b of i clear) swap the b x b blocks off the diagonal
+// of their 2b x 2b block, `keep` and `take` indexing the pair (rows[i], rows[i + b]).
+template <int b>
+KERNEL_FN void butterfly(lane_float (&rows)[kWidth], lane_mask keep, lane_mask take) {
+    for (int i = 0; i < kWidth; ++i) {
+        if (i & b) continue;
+        const lane_float top = rows[i];
+        const lane_float bottom = rows[i + b];
+        rows[i] = __builtin_shuffle(top, bottom, keep);
+        rows[i + b] = __builtin_shuffle(top, bottom, take);
+    }
+}
+
+KERNEL_FN void transpose(lane_float (&rows)[kWidth]) {
+    static_assert(kWidth == 16);
+    butterfly<8>(rows, lane_mask{0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23},
+                 lane_mask{8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31});
+    butterfly<4>(rows, lane_mask{0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27},
+                 lane_mask{4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31});
+    butterfly<2>(rows, lane_mask{0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29},
+                 lane_mask{2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31});
+    butterfly<1>(rows, lane_mask{0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30},
+                 lane_mask{1, 17, 3, 19, 5, 21, 7, 23, 9, 25, 11, 27, 13, 29, 15, 31});
+}
+
+// `count` floats, at most a vector's: whole vectors as one move.
+KERNEL_FN void copy_floats(void* to, const void* from, std::uint32_t count) {
+    if (count == kCpuLanes) std::memcpy(to, from, sizeof(lane_float));
+    else std::memcpy(to, from, count * sizeof(float));
+}
+
+// Chromosome rows[r] (r < 16) into tile column `column` + r.
+void stage_in(const float* const* rows, std::uint32_t genes, float* tile, std::uint32_t column) {
+    for (std::uint32_t first = 0; first < genes; first += kCpuLanes) {
+        const std::uint32_t count = std::min(kCpuLanes, genes - first);
+        lane_float block[kWidth];
+        for (int r = 0; r < kWidth; ++r) {
+            block[r] = lane_float{};
+            copy_floats(&block[r], rows[r] + first, count);
+        }
+        transpose(block);
+        for (std::uint32_t j = 0; j < count; ++j) {
+            std::memcpy(tile + std::size_t(first + j) * kTileColumns + column, &block[j], sizeof(lane_float));
+        }
+    }
+}
+
+// Tile column `column` + r back to chromosome rows[r], where rows[r] is not null.
+void stage_out(const float* tile, std::uint32_t column, std::uint32_t genes, float* const* rows) {
+    for (std::uint32_t first = 0; first < genes; first += kCpuLanes) {
+        const std::uint32_t count = std::min(kCpuLanes, genes - first);
+        lane_float block[kWidth];
+        for (std::uint32_t j = 0; j < kCpuLanes; ++j) {
+            block[j] = lane_float{};
+            if (j < count) std::memcpy(&block[j], tile + std::size_t(first + j) * kTileColumns + column, sizeof(lane_float));
+        }
+        transpose(block);
+        for (int r = 0; r < kWidth; ++r) {
+            if (rows[r]) copy_floats(rows[r] + first, &block[r], count);
+        }
+    }
+}
+
+// Tiles for one group, kept per thread.
+float* tile(std::vector<float>& storage, std::uint32_t genes) {
+    storage.resize(std::size_t(genes) * kTileColumns);
+    return storage.data();
+}
+
+float* row_of(const PopulationView& view, std::uint32_t chromosome) {
+    return view.genes + std::size_t(chromosome) * view.genes_per_chromosome;
+}
+
 }  // namespace
 
 void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const BredPair* pairs, std::uint32_t count,
                  float* costs) {
+    thread_local std::vector<float> parent_storage;
+    thread_local std::vector<float> child_storage;
+    const std::uint32_t genes = view.genes_per_chromosome;
+    const LaneContext ctx{view, tile(parent_storage, genes), tile(child_storage, genes)};
+    const float* fathers[kCpuLanes];
+    const float* mothers[kCpuLanes];
+    float* first_children[kCpuLanes];
+    float* second_children[kCpuLanes];
     GaPair lanes;
-    const lane_mask active = lanes_below(count);
-    for (int l = 0; l < kWidth; ++l) {
-        const BredPair& pair = pairs[std::uint32_t(l) < count ? l : 0];
-        lanes.father[l] = pair.father;
-        lanes.mother[l] = pair.mother;
-        lanes.first_child[l] = pair.first_child;
-        lanes.second_child[l] = pair.second_child;
+    for (std::uint32_t l = 0; l < kCpuLanes; ++l) {
+        const bool active = l < count;
+        const BredPair& pair = pairs[active ? l : 0];
+        fathers[l] = row_of(view, pair.father);
+        mothers[l] = row_of(view, pair.mother);
+        first_children[l] = active && pair.write_first ? row_of(view, pair.first_child) : nullptr;
+        second_children[l] = active && pair.write_second ? row_of(view, pair.second_child) : nullptr;
         lanes.index[l] = pair.index;
-        lanes.write_first[l] = pair.write_first ? -1 : 0;
-        lanes.write_second[l] = pair.write_second ? -1 : 0;
+        lanes.write_first[l] = first_children[l] ? -1 : 0;
+        lanes.write_second[l] = second_children[l] ? -1 : 0;
     }
-    lanes.write_first &= active;
-    lanes.write_second &= active;
+    stage_in(fathers, genes, const_cast<float*>(ctx.parents), 0);
+    stage_in(mothers, genes, const_cast<float*>(ctx.parents), kCpuLanes);
+    lanes.father = lanes.first_child = columns_from(0);
+    lanes.mother = lanes.second_child = columns_from(kCpuLanes);
     lane_float first_cost;
     lane_float second_cost;
-    thread_local std::vector<lane_uint> overlay;
-    overlay.resize(2 * std::size_t(view.genes_per_chromosome));
-    ga_breed_pair(LaneContext{view, overlay.data()}, uniforms_of(draws), lanes, first_cost, second_cost);
+    ga_breed_pair(ctx, uniforms_of(draws), lanes, first_cost, second_cost);
+    stage_out(ctx.children, 0, genes, first_children);
+    stage_out(ctx.children, kCpuLanes, genes, second_children);
     for (std::uint32_t l = 0; l < count; ++l) {
         costs[2 * l] = first_cost[l];
         costs[2 * l + 1] = second_cost[l];
@@ -192,7 +279,7 @@ void prefetch_parents(const PopulationView& view, const BredPair* pairs, std::ui
     const std::size_t row_bytes = std::size_t(view.genes_per_chromosome) * sizeof(float);
     for (std::uint32_t i = 0; i < count; ++i) {
         for (std::uint32_t parent : {pairs[i].father, pairs[i].mother}) {
-            const char* row = reinterpret_cast<const char*>(view.genes + std::size_t(parent) * view.genes_per_chromosome);
+            const char* row = reinterpret_cast<const char*>(row_of(view, parent));
             for (std::size_t offset = 0; offset < row_bytes; offset += 64) __builtin_prefetch(row + offset);
         }
     }
@@ -200,22 +287,26 @@ void prefetch_parents(const PopulationView& view, const BredPair* pairs, std::ui
 
 void initial_candidates(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
                         const std::uint32_t* slots, std::uint32_t count, bool store, float* costs) {
+    thread_local std::vector<float> child_storage;
+    const LaneContext ctx{view, nullptr, tile(child_storage, view.genes_per_chromosome)};
     lane_uint candidate;
-    lane_uint slot;
-    for (int l = 0; l < kWidth; ++l) {
-        const std::uint32_t from = std::uint32_t(l) < count ? l : 0;
-        candidate[l] = candidates[from];
-        slot[l] = slots[from];
+    float* rows[kCpuLanes];
+    for (std::uint32_t l = 0; l < kCpuLanes; ++l) {
+        candidate[l] = candidates[l < count ? l : 0];
+        rows[l] = store && l < count ? row_of(view, slots[l]) : nullptr;
     }
-    const lane_mask writes = store ? lanes_below(count) : lanes_below(0);
-    const lane_float cost = ga_initial_candidate(LaneContext{view, nullptr}, uniforms_of(draws), candidate, slot, writes);
+    const lane_float cost = ga_initial_candidate(ctx, uniforms_of(draws), candidate, columns_from(0), lanes_below(count));
+    if (store) stage_out(ctx.children, 0, view.genes_per_chromosome, rows);
     for (std::uint32_t l = 0; l < count; ++l) costs[l] = cost[l];
 }
 
 void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs) {
-    lane_uint slot;
-    for (int l = 0; l < kWidth; ++l) slot[l] = first + (std::uint32_t(l) < count ? l : 0);
-    const lane_float cost = ga_chromosome_cost(LaneContext{view, nullptr}, slot);
+    thread_local std::vector<float> parent_storage;
+    const LaneContext ctx{view, tile(parent_storage, view.genes_per_chromosome), nullptr};
+    const float* rows[kCpuLanes];
+    for (std::uint32_t l = 0; l < kCpuLanes; ++l) rows[l] = row_of(view, first + (l < count ? l : 0));
+    stage_in(rows, view.genes_per_chromosome, const_cast<float*>(ctx.parents), 0);
+    const lane_float cost = ga_chromosome_cost(ctx, columns_from(0));
     for (std::uint32_t l = 0; l < count; ++l) costs[l] = cost[l];
 }
 
