@@ -103,10 +103,14 @@ public:
     std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) override {
         shape.validate();
         const std::uint64_t needed = batch_bytes(shape, targets, kCpuTileWidth);
+        // Headroom for the rest of the process and the machine: a tenth of the available memory plus 256 MiB.
+        constexpr std::uint64_t kHeadroomFixedBytes = std::uint64_t(256) << 20, kHeadroomDivisor = 10;
         const std::uint64_t available = available_memory_bytes();
-        if (available && needed > available) {
+        const std::uint64_t headroom = available / kHeadroomDivisor + kHeadroomFixedBytes;
+        if (available && needed + headroom > available) {
             throw ResourceError("cpu backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
-                                " bytes; " + std::to_string(available) + " bytes of memory are available");
+                                " bytes; " + std::to_string(available) + " bytes of memory are available, of which " +
+                                std::to_string(headroom) + " (a tenth + 256 MiB) stay free as headroom");
         }
         // The lane kernels address a population's genes with 32-bit signed offsets (AVX-512 gathers).
         if (std::uint64_t(shape.chromosomes) * shape.genes >= (std::uint64_t(1) << 31)) {
@@ -175,7 +179,7 @@ public:
                 const BredPair* first = pairs.data() + group.first;
                 if (i + 1 < end) {
                     const LaneGroup& next = groups[i + 1];
-                    cpu_lanes::prefetch_parents(view_of(cpu, next.population), pairs.data() + next.first, next.count);
+                    cpu_lanes::prefetch_rows(view_of(cpu, next.population), pairs.data() + next.first, next.count);
                 }
                 cpu_lanes::breed_pairs(view_of(cpu, group.population), draws_of(cpu, group.population, generation),
                                        first, group.count, pair_costs);

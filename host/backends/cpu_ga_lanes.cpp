@@ -275,12 +275,18 @@ void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const
     }
 }
 
-void prefetch_parents(const PopulationView& view, const BredPair* pairs, std::uint32_t count) {
+void prefetch_rows(const PopulationView& view, const BredPair* pairs, std::uint32_t count) {
     const std::size_t row_bytes = std::size_t(view.genes_per_chromosome) * sizeof(float);
     for (std::uint32_t i = 0; i < count; ++i) {
-        for (std::uint32_t parent : {pairs[i].father, pairs[i].mother}) {
-            const char* row = reinterpret_cast<const char*>(row_of(view, parent));
-            for (std::size_t offset = 0; offset < row_bytes; offset += 64) __builtin_prefetch(row + offset);
+        const char* father = reinterpret_cast<const char*>(row_of(view, pairs[i].father));
+        const char* mother = reinterpret_cast<const char*>(row_of(view, pairs[i].mother));
+        const char* first = reinterpret_cast<const char*>(row_of(view, pairs[i].first_child));
+        const char* second = reinterpret_cast<const char*>(row_of(view, pairs[i].second_child));
+        for (std::size_t offset = 0; offset < row_bytes; offset += 64) {
+            __builtin_prefetch(father + offset, 0);
+            __builtin_prefetch(mother + offset, 0);
+            __builtin_prefetch(first + offset, 1);
+            __builtin_prefetch(second + offset, 1);
         }
     }
 }

@@ -33,9 +33,9 @@ struct PopulationDraws {
 // Breeds `count` <= kCpuLanes pairs of the population; costs[2i] and costs[2i + 1] are pair i's children's.
 void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const BredPair* pairs, std::uint32_t count,
                  float* costs);
-// Asks the caches for the parents' genes of `count` pairs, to be bred next: a group's 32 random rows would
-// otherwise each cost a memory latency at the first gene of every cache line.
-void prefetch_parents(const PopulationView& view, const BredPair* pairs, std::uint32_t count);
+// Asks the caches for the rows of `count` pairs to be bred next, parents to read and children to write: a
+// group's 64 random rows would otherwise each cost a memory latency at every cache line.
+void prefetch_rows(const PopulationView& view, const BredPair* pairs, std::uint32_t count);
 // Generates and costs `count` <= kCpuLanes initial candidates, storing candidate i's genes in slots[i] if `store`.
 void initial_candidates(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
                         const std::uint32_t* slots, std::uint32_t count, bool store, float* costs);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <tuple>
 
@@ -26,6 +27,53 @@ void rank(PopulationState& state) {
     std::sort(state.order.begin(), state.order.end(), [&](std::uint32_t a, std::uint32_t b) {
         return state.costs[a] < state.costs[b] || (state.costs[a] == state.costs[b] && a < b);
     });
+}
+
+// The rank order as one integer per chromosome: costs are never negative, so their bits ascend with them (-0
+// counted as +0), and the slot in the low word breaks ties as rank() does.
+std::uint64_t rank_key(float cost, std::uint32_t slot) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &cost, sizeof(bits));
+    if (bits == 0x80000000u) bits = 0;
+    return std::uint64_t(bits) << 32 | slot;
+}
+
+// Sorts in parts on every thread of `pool` (where given and worth it), then merges the parts.
+void sort_keys(std::vector<std::uint64_t>& keys, ThreadPool* pool) {
+    const std::size_t parts = pool ? pool->size() : 1;
+    if (parts < 2 || keys.size() < 65536) {
+        std::sort(keys.begin(), keys.end());
+        return;
+    }
+    std::vector<std::size_t> bounds(parts + 1);
+    for (std::size_t i = 0; i <= parts; ++i) bounds[i] = keys.size() * i / parts;
+    pool->parallel_for(parts, [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t i = begin; i < end; ++i) std::sort(keys.begin() + bounds[i], keys.begin() + bounds[i + 1]);
+    });
+    for (std::size_t width = 1; width < parts; width *= 2) {
+        for (std::size_t i = 0; i + width < parts; i += 2 * width) {
+            std::inplace_merge(keys.begin() + bounds[i], keys.begin() + bounds[i + width],
+                               keys.begin() + bounds[std::min(i + 2 * width, parts)]);
+        }
+    }
+}
+
+// rank() after a generation, cheaper: only the dropped slots took new costs, so the survivors keep their order,
+// the children are sorted among themselves and merged in, giving the same order as sorting all.
+void rank_children(PopulationState& state, std::uint32_t kept, ThreadPool* pool) {
+    const auto survivors_end = state.order.begin() + kept;
+    std::vector<std::uint64_t> children(state.order.size() - kept);
+    std::transform(survivors_end, state.order.end(), children.begin(),
+                   [&](std::uint32_t slot) { return rank_key(state.costs[slot], slot); });
+    sort_keys(children, pool);
+    std::vector<std::uint32_t> survivors(state.order.begin(), survivors_end);
+    auto child = children.begin();
+    auto survivor = survivors.begin();
+    for (std::uint32_t& slot : state.order) {
+        const bool take_child = survivor == survivors.end() ||
+                                (child != children.end() && *child < rank_key(state.costs[*survivor], *survivor));
+        slot = take_child ? std::uint32_t(*child++) : *survivor++;
+    }
 }
 
 void record_best(PopulationState& state, const Config& config) {
@@ -276,17 +324,26 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
     totals_.evaluations += children_.size();
     totals_.bytes_to_backend += children_.size() * kChildRecordBytes;
     totals_.bytes_from_backend += children_.size() * 4;
-    const std::uint32_t per_population = config_.children();
-    backend_.threads().parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t r = begin; r < end; ++r) {
-            PopulationState& state = states_[running[r]];
-            for (std::uint32_t j = 0; j < per_population; ++j) {
-                state.costs[children_[r * per_population + j].chromosome] = child_costs_[r * per_population + j];
-            }
-            state.result.generations = generation_;
-            rank(state);
-        }
+    // Fewer populations than threads: each one's sort takes every thread in turn.
+    ThreadPool& threads = backend_.threads();
+    if (running.size() < threads.size()) {
+        for (std::size_t r = 0; r < running.size(); ++r) take_children(running, r, &threads);
+        return;
+    }
+    threads.parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t r = begin; r < end; ++r) take_children(running, r, nullptr);
     });
+}
+
+// The r-th running population takes its children's costs and is ranked again.
+void Engine::take_children(const std::vector<std::uint32_t>& running, std::size_t r, ThreadPool* sort_pool) {
+    const std::uint32_t per_population = config_.children();
+    PopulationState& state = states_[running[r]];
+    for (std::uint32_t j = 0; j < per_population; ++j) {
+        state.costs[children_[r * per_population + j].chromosome] = child_costs_[r * per_population + j];
+    }
+    state.result.generations = generation_;
+    rank_children(state, config_.kept(), sort_pool);
 }
 
 Engine::MigrationPlan Engine::plan_migration() const {

@@ -56,6 +56,10 @@
 #include "ga/ga.hpp"
 #include "motion/reference.hpp"
 
+namespace pe {
+class ThreadPool;
+}
+
 namespace pe::ga {
 
 class Engine {
@@ -92,6 +96,7 @@ private:
     void resume(Checkpoint checkpoint);
     std::vector<std::uint32_t> running_populations() const;
     void breed(const std::vector<std::uint32_t>& running);
+    void take_children(const std::vector<std::uint32_t>& running, std::size_t r, ThreadPool* sort_pool);
     void pair(const std::vector<std::uint32_t>& running);
     MigrationPlan plan_migration() const;
     void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
