@@ -1,6 +1,9 @@
 // The CPU backend: the GA kernels of kernels/ga_ops.h in SIMD lanes (backends/cpu_ga_lanes.cpp), 16 pairs,
 // candidates or chromosomes of one population per call, the calls spread over every core.
+#include <sys/mman.h>
 #include <unistd.h>
+
+#include <cstdlib>
 
 #include <limits>
 #include <limits>
@@ -28,13 +31,34 @@ std::uint64_t available_memory_bytes() {
 // must be contiguous to cost a handful of cache lines rather than one line per gene.
 constexpr std::uint32_t kCpuTileWidth = 1;
 
+// Genes in transparent huge pages where the kernel offers them on request (madvise mode): a 10^6 x 150 batch
+// then takes a few hundred page faults to fill instead of 150000, which on a virtual machine cost seconds.
+template <typename T>
+struct HugePageAllocator {
+    using value_type = T;
+    static constexpr std::size_t kHugePage = std::size_t(2) << 20;
+    HugePageAllocator() = default;
+    template <typename U>
+    HugePageAllocator(const HugePageAllocator<U>&) {}
+    T* allocate(std::size_t count) {
+        const std::size_t bytes = (count * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
+        void* memory = std::aligned_alloc(kHugePage, bytes);
+        if (!memory) throw std::bad_alloc();
+        madvise(memory, bytes, MADV_HUGEPAGE);
+        return static_cast<T*>(memory);
+    }
+    void deallocate(T* memory, std::size_t) { std::free(memory); }
+    template <typename U>
+    bool operator==(const HugePageAllocator<U>&) const { return true; }
+};
+
 class CpuBatch final : public Batch {
 public:
     CpuBatch(const BatchShape& shape, Targets targets) : Batch(shape, std::move(targets), kCpuTileWidth) {
         genes.assign(layout().gene_floats(), 0.0f);
         costs.assign(layout().slots(), 0.0f);
     }
-    std::vector<float> genes;   // tile order
+    std::vector<float, HugePageAllocator<float>> genes;   // tile order
     std::vector<float> costs;   // tile order
     GaParameters ga;
 };
@@ -121,7 +145,8 @@ public:
     }
 
     void write_genes(Batch& batch, std::span<const float> genes) override {
-        as_cpu(batch).genes = to_tile_order(batch.shape(), batch.layout(), genes);
+        const std::vector<float> tiled = to_tile_order(batch.shape(), batch.layout(), genes);
+        as_cpu(batch).genes.assign(tiled.begin(), tiled.end());
     }
 
     std::vector<float> read_genes(const Batch& batch) override {

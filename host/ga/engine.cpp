@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <numeric>
 #include <tuple>
 
@@ -19,14 +20,6 @@ std::uint32_t mating_code(Mating mating) {
         case Mating::blend: return kernel::MATING_BLEND;
     }
     return kernel::MATING_BLEND;
-}
-
-// Sorts best first; ties broken by slot so that both backends, and every run, order alike.
-void rank(PopulationState& state) {
-    std::iota(state.order.begin(), state.order.end(), 0u);
-    std::sort(state.order.begin(), state.order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        return state.costs[a] < state.costs[b] || (state.costs[a] == state.costs[b] && a < b);
-    });
 }
 
 // The rank order as one integer per chromosome: costs are never negative, so their bits ascend with them (-0
@@ -56,6 +49,26 @@ void sort_keys(std::vector<std::uint64_t>& keys, ThreadPool* pool) {
                                keys.begin() + bounds[std::min(i + 2 * width, parts)]);
         }
     }
+}
+
+// Sorts best first; ties broken by slot so that both backends, and every run, order alike.
+void rank(PopulationState& state, ThreadPool* pool) {
+    std::vector<std::uint64_t> keys(state.order.size());
+    for (std::uint32_t slot = 0; slot < keys.size(); ++slot) keys[slot] = rank_key(state.costs[slot], slot);
+    sort_keys(keys, pool);
+    std::transform(keys.begin(), keys.end(), state.order.begin(), [](std::uint64_t key) { return std::uint32_t(key); });
+}
+
+// Runs work(p, pool) for every population: populations spread over the threads, or, where they are fewer than
+// the threads, one after another with the threads handed to each.
+void for_each_population(ThreadPool& threads, std::size_t count, const std::function<void(std::size_t, ThreadPool*)>& work) {
+    if (count < threads.size()) {
+        for (std::size_t p = 0; p < count; ++p) work(p, &threads);
+        return;
+    }
+    threads.parallel_for(count, [&](std::uint64_t begin, std::uint64_t end) {
+        for (std::uint64_t p = begin; p < end; ++p) work(p, nullptr);
+    });
 }
 
 // rank() after a generation, cheaper: only the dropped slots took new costs, so the survivors keep their order,
@@ -136,18 +149,19 @@ std::vector<std::uint32_t> choose_initial_candidates(Backend& backend, Batch& ba
     const BatchShape& shape = batch.shape();
     const std::uint32_t n = shape.chromosomes;
     std::vector<float> round_costs(shape.chromosome_count());
-    std::vector<std::vector<std::pair<float, std::uint32_t>>> candidates(shape.populations);
+    std::vector<std::vector<std::uint64_t>> candidates(shape.populations);   // rank keys of (cost, candidate)
     for (std::uint32_t round = 0; round < oversample; ++round) {
         backend.score_initial_candidates(batch, round, round_costs);
         for (std::uint32_t p = 0; p < shape.populations; ++p)
-            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back({round_costs[std::size_t(p) * n + c], round * n + c});
+            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back(rank_key(round_costs[std::size_t(p) * n + c], round * n + c));
     }
     std::vector<std::uint32_t> chosen(shape.chromosome_count());
-    backend.threads().parallel_for(shape.populations, [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t p = begin; p < end; ++p) {
-            std::partial_sort(candidates[p].begin(), candidates[p].begin() + n, candidates[p].end());
-            for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = candidates[p][c].second;
-        }
+    for_each_population(backend.threads(), shape.populations, [&](std::size_t p, ThreadPool* pool) {
+        std::vector<std::uint64_t>& keys = candidates[p];
+        std::nth_element(keys.begin(), keys.begin() + n, keys.end());
+        keys.resize(n);
+        sort_keys(keys, pool);
+        for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = std::uint32_t(keys[c]);
     });
     return chosen;
 }
@@ -246,12 +260,12 @@ void Engine::start() {
     backend_.write_initial_population(*batch_, choose_initial_candidates(backend_, *batch_, config_.oversample), costs);
     totals_.evaluations += std::uint64_t(config_.oversample + 1) * shape.chromosome_count();
     states_.resize(shape.populations);
-    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+    for_each_population(backend_.threads(), shape.populations, [&](std::size_t p, ThreadPool* pool) {
         states_[p].costs.assign(costs.begin() + std::ptrdiff_t(p) * n, costs.begin() + std::ptrdiff_t(p + 1) * n);
         states_[p].order.resize(n);
-        rank(states_[p]);
+        rank(states_[p], pool);
         record_best(states_[p], config_);
-    }
+    });
     follow_motion();
 }
 
@@ -324,15 +338,8 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
     totals_.evaluations += children_.size();
     totals_.bytes_to_backend += children_.size() * kChildRecordBytes;
     totals_.bytes_from_backend += children_.size() * 4;
-    // Fewer populations than threads: each one's sort takes every thread in turn.
-    ThreadPool& threads = backend_.threads();
-    if (running.size() < threads.size()) {
-        for (std::size_t r = 0; r < running.size(); ++r) take_children(running, r, &threads);
-        return;
-    }
-    threads.parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t r = begin; r < end; ++r) take_children(running, r, nullptr);
-    });
+    for_each_population(backend_.threads(), running.size(),
+                        [&](std::size_t r, ThreadPool* sort_pool) { take_children(running, r, sort_pool); });
 }
 
 // The r-th running population takes its children's costs and is ranked again.
@@ -392,12 +399,10 @@ void Engine::migrate() {
     totals_.migrants_sent += plan.sources.size();
     if (config_.exchange) receive_migrants(std::move(plan.arrivals), std::move(plan.outgoing), new_costs);
     for (auto [slot, cost] : new_costs) states_[slot / n].costs[slot % n] = cost;
-    backend_.threads().parallel_for(states_.size(), [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t p = begin; p < end; ++p) {
-            rank(states_[p]);
-            // A stopped island keeps its curve, but what it received may be better.
-            if (!states_[p].running) states_[p].result.best_cost = states_[p].costs[states_[p].order[0]];
-        }
+    for_each_population(backend_.threads(), states_.size(), [&](std::size_t p, ThreadPool* pool) {
+        rank(states_[p], pool);
+        // A stopped island keeps its curve, but what it received may be better.
+        if (!states_[p].running) states_[p].result.best_cost = states_[p].costs[states_[p].order[0]];
     });
 }
 
