@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "motion_skeletons.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -110,6 +111,69 @@ TEST(CliGa, UnknownStrategiesAndImpossibleValuesExitTwoAndWriteNothing) {
         EXPECT_FALSE(run.output.empty()) << bad;
         EXPECT_FALSE(fs::exists(json)) << bad;
     }
+}
+
+// With no cycle flags, learn uses the heel strikes inspect reports and says so in summary.json.
+TEST(CliLearn, SummaryRecordsTheDetectedCycle) {
+    pe::test::TemporaryFolder folder("learn_cycle");
+    const fs::path out = folder.path() / "results";
+    const pe::test::CommandResult run = pe::test::run_cli(std::string("learn ") + kQuick + " --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    const nlohmann::json inspected = nlohmann::json::parse(pe::test::run_cli("inspect --json").output);
+    const nlohmann::json cycle = nlohmann::json::parse(std::ifstream(out / "summary.json")).at("cycle");
+    EXPECT_EQ(cycle.at("start_row"), inspected.at("cycle").at("start_row"));
+    EXPECT_EQ(cycle.at("end_row"), inspected.at("cycle").at("end_row"));
+    EXPECT_EQ(cycle.at("method").get<std::string>().rfind("detected: left heel strike", 0), 0u) << cycle;
+    EXPECT_TRUE(cycle.at("t_pose_row_0").get<bool>());
+    EXPECT_EQ(cycle.at("channels_method"), "detected");
+}
+
+TEST(CliLearn, GivenRowsFarFromOneStrideAreLearnedWithAWarning) {
+    pe::test::TemporaryFolder folder("learn_half");
+    const fs::path out = folder.path() / "results";
+    const pe::test::CommandResult run =
+        pe::test::run_cli(std::string("learn ") + kQuick + " --cycle-start 55 --cycle-end 120 --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    EXPECT_NE(run.output.find("warning: the cycle rows span 65 rows"), std::string::npos) << run.output;
+    const nlohmann::json cycle = nlohmann::json::parse(std::ifstream(out / "summary.json")).at("cycle");
+    EXPECT_EQ(cycle.at("method"), "given");
+    EXPECT_EQ(cycle.at("end_row"), 120);
+    const pe::test::CommandResult alone = pe::test::run_cli(std::string("learn ") + kQuick + " --cycle-start 55 --out " + out.string());
+    EXPECT_EQ(alone.exit_code, 2) << alone.output;
+    EXPECT_NE(alone.output.find("together"), std::string::npos) << alone.output;
+}
+
+// A Z-up, six-channel, UpperLeg_L-named copy of the walk without its T-pose row, its left hip crossing +-180:
+// learn with no flags maps its channels and cycle, and the reference it learns is the bundled one's (the left hip
+// 180 degrees apart, mod 360; the rows one earlier).
+TEST(CliLearn, LearnsAGeneratedSkeletonWithNoFlags) {
+    pe::test::TemporaryFolder folder("learn_generated");
+    const fs::path bvh = folder.path() / "walk.bvh";
+    pe::motion::write_bvh_file(bvh.string(), pe::test::z_up(pe::test::six_channels_per_joint(pe::test::renamed(
+                                                 pe::test::without_row_0(pe::test::across_180(pe::test::bundled_walk_file(), "LeftUpLeg")),
+                                                 pe::test::upper_leg_name))));
+    const fs::path out = folder.path() / "results";
+    const pe::test::CommandResult run =
+        pe::test::run_cli(std::string("learn ") + kQuick + " --bvh " + bvh.string() + " --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    EXPECT_EQ(run.output.find("warning"), std::string::npos) << run.output;
+    const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    EXPECT_EQ(summary.at("channels"), nlohmann::json({"Hips.Xposition", "Hips.Zposition", "UpperLeg_L.Yrotation",
+                                                      "UpperLeg_R.Yrotation", "LowerLeg_L.Yrotation", "LowerLeg_R.Yrotation"}));
+    EXPECT_FALSE(summary.at("cycle").at("t_pose_row_0").get<bool>());
+    const nlohmann::json bundled = nlohmann::json::parse(pe::test::run_cli("inspect --json").output);
+    EXPECT_EQ(summary.at("cycle").at("start_row").get<int>() + 1, bundled.at("cycle").at("start_row").get<int>());
+    const pe::motion::Reference generated = pe::motion::read_reference_csv_file((out / "reference.csv").string());
+    pe::motion::ReferenceSpec spec;
+    spec.cycle_start_row = bundled.at("cycle").at("start_row").get<double>();
+    spec.cycle_end_row = bundled.at("cycle").at("end_row").get<double>();
+    const pe::motion::Reference original = pe::motion::extract_reference(pe::test::bundled_walk_file(), spec);
+    for (std::uint32_t f = 0; f < original.frames; ++f)
+        for (std::uint32_t t = 0; t < 6; ++t) {
+            const float difference = generated.value(f, t) - original.value(f, t);
+            EXPECT_NEAR(t == 2 ? std::abs(std::remainder(difference, 360.0f)) : difference, t == 2 ? 180.0f : 0.0f, 1e-3f)
+                << "frame " << f << " channel " << t;
+        }
 }
 
 }  // namespace

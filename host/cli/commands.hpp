@@ -8,5 +8,6 @@ int run_demo(int argc, char** argv);
 int run_ql(int argc, char** argv);
 int run_ga(int argc, char** argv);
 int run_learn(int argc, char** argv);
+int run_inspect(int argc, char** argv);
 
 }  // namespace pe::cli

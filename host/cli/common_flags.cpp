@@ -1,5 +1,6 @@
 #include "cli/common_flags.hpp"
 
+#include <cmath>
 #include <iostream>
 #include <sstream>
 
@@ -10,15 +11,14 @@ namespace pe::cli {
 
 std::vector<Flag> reference_flags() {
     using Kind = Flag::Kind;
-    const motion::ReferenceSpec defaults;
-    std::string channels;
-    for (const std::string& c : defaults.channels) channels += (channels.empty() ? "" : ",") + c;
     return {
         {"bvh", Kind::text, "", "motion capture to learn from (default: the bundled CMU walk 07_01)"},
         {"reference-csv", Kind::text, "", "a reference in popengine's CSV format instead of a BVH"},
-        {"channels", Kind::text, channels, "the learnable transformations, Joint.Channel, comma-separated"},
-        {"cycle-start", Kind::real, "55", "first MOTION row of the gait cycle (row 0 = the CMU T-pose)", 0, 1e7},
-        {"cycle-end", Kind::real, "186", "MOTION row where the next cycle starts", 0, 1e7},
+        {"channels", Kind::text, "", "the learnable transformations, Joint.Channel, comma-separated (default: found "
+                                     "from the skeleton and the motion; popengine inspect shows them)"},
+        {"cycle-start", Kind::real, "", "first MOTION row of the gait cycle, counted from 0 (default: a heel strike "
+                                        "found from the foot kinematics; the bundled walk's is 55)", 0, 1e7},
+        {"cycle-end", Kind::real, "", "MOTION row where the next cycle starts (default: the same foot's next heel strike)", 0, 1e7},
         {"frames", Kind::integer, "25", "frames F the cycle is resampled to", 1, 10000},
     };
 }
@@ -41,23 +41,66 @@ std::vector<std::string> split_list(const std::string& text) {
     return items;
 }
 
+namespace {
+
+// Given cycle rows far from one stride (heel strike to the same foot's next) are learnable but rarely meant.
+void warn_unless_one_stride(const LoadedReference& loaded) {
+    const double stride = loaded.gait ? motion::median_stride_rows(loaded.gait->strikes) : 0;
+    const double length = loaded.spec.cycle_end_row - loaded.spec.cycle_start_row;
+    if (stride == 0 || std::abs(length / stride - 1) <= 0.2) return;
+    std::cerr << "popengine: warning: the cycle rows span " << length << " rows, but a stride of this walk (heel strike "
+              << "to the same foot's next) is about " << stride << " rows; popengine inspect shows the heel strikes\n";
+}
+
+void choose_cycle(LoadedReference& loaded, const Flags& flags) {
+    if (flags.given("cycle-start") != flags.given("cycle-end"))
+        throw InputError("give --cycle-start and --cycle-end together, or neither (the cycle is then found from the heel strikes)");
+    if (flags.given("cycle-start")) {
+        loaded.spec.cycle_start_row = flags.real("cycle-start");
+        loaded.spec.cycle_end_row = flags.real("cycle-end");
+        if (!(loaded.spec.cycle_end_row > loaded.spec.cycle_start_row))
+            throw InputError("--cycle-end must come after --cycle-start");
+        loaded.cycle_method = "given";
+        warn_unless_one_stride(loaded);
+        return;
+    }
+    if (!loaded.gait->cycle)
+        throw InputError(loaded.source + ": no full gait cycle found (a foot needs two heel strikes); give --cycle-start and "
+                         "--cycle-end (popengine inspect shows what was found)");
+    const motion::Cycle& cycle = *loaded.gait->cycle;
+    loaded.spec.cycle_start_row = cycle.start_row;
+    loaded.spec.cycle_end_row = cycle.end_row;
+    loaded.cycle_method = "detected: " + cycle.foot + " heel strike to the next, the foot farthest ahead of the pelvis "
+                          "along the walking direction (Zeni et al. 2008)";
+}
+
+}  // namespace
+
 LoadedReference load_reference(const Flags& flags) {
     LoadedReference loaded;
     if (flags.given("reference-csv")) {
         if (flags.given("bvh")) throw InputError("give --bvh or --reference-csv, not both");
         loaded.source = flags.text("reference-csv");
         loaded.reference = motion::read_reference_csv_file(loaded.source);
+        motion::unwrap_rotations(loaded.reference);
         return loaded;
     }
     loaded.source = flags.given("bvh") ? flags.text("bvh") : motion::kBundledWalkName;
     loaded.clip = flags.given("bvh") ? motion::read_bvh_file(flags.text("bvh")) : motion::bundled_walk();
-    loaded.spec.channels = split_list(flags.text("channels"));
-    loaded.spec.cycle_start_row = flags.real("cycle-start");
-    loaded.spec.cycle_end_row = flags.real("cycle-end");
     loaded.spec.frames = std::uint32_t(flags.integer("frames"));
-    if (!(loaded.spec.cycle_end_row > loaded.spec.cycle_start_row)) {
-        throw InputError("--cycle-end must come after --cycle-start");
+    const bool everything_given = flags.given("channels") && flags.given("cycle-start");
+    try {
+        loaded.gait = motion::analyse_gait(loaded.clip, loaded.spec.frames);
+    } catch (const InputError& error) {
+        if (!everything_given) throw InputError(loaded.source + ": " + error.what());
     }
+    // Row 0 is dropped only where it is seen to be a T-pose; not analysable, it counts as motion.
+    loaded.spec.drop_first_row = loaded.gait && loaded.gait->t_pose_row_0;
+    loaded.channels_method = flags.given("channels") ? "given" : "detected";
+    loaded.spec.channels = flags.given("channels") ? split_list(flags.text("channels")) : loaded.gait->channels;
+    choose_cycle(loaded, flags);
+    if (loaded.gait && !flags.given("channels"))
+        for (const std::string& warning : loaded.gait->warnings) std::cerr << "popengine: warning: " << warning << "\n";
     loaded.reference = motion::extract_reference(loaded.clip, loaded.spec);
     return loaded;
 }

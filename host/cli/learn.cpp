@@ -90,6 +90,10 @@ int run_learn(int argc, char** argv) {
     auto backend = backend_from(flags);
     std::cout << "reference " << loaded.source << ": " << reference.frames << " frames x " << reference.transforms()
               << " transformations; backend " << backend->name() << " (" << backend->device_description() << ")\n";
+    if (!loaded.clip.joints.empty())
+        std::cout << "cycle rows " << loaded.spec.cycle_start_row << " to " << loaded.spec.cycle_end_row << " ("
+                  << loaded.cycle_method << "); channels " << loaded.channels_method
+                  << (loaded.spec.drop_first_row ? "; row 0 is a T-pose, not sampled" : "") << "\n";
 
     std::cout.flush();   // the progress goes to stderr: keep the two in order on a shared terminal or pipe
     ProgressBar bar;
@@ -178,6 +182,13 @@ int run_learn(int argc, char** argv) {
     summary["backend"] = backend->name();
     summary["device"] = backend->device_description();
     summary["ga"] = {
+    if (!loaded.clip.joints.empty()) {
+        summary["cycle"] = {{"start_row", loaded.spec.cycle_start_row}, {"end_row", loaded.spec.cycle_end_row},
+                            {"method", loaded.cycle_method}, {"t_pose_row_0", loaded.spec.drop_first_row},
+                            {"channels_method", loaded.channels_method}};
+        if (loaded.gait)
+            summary["cycle"]["heel_strikes"] = {{"left", loaded.gait->strikes.left}, {"right", loaded.gait->strikes.right}};
+    }
         {"pairing", ga::to_string(ga_trial.setting.pairing)},
         {"mating", ga::to_string(ga_trial.setting.mating)},
         {"layout", ga::to_string(ga_config.layout)},

@@ -19,6 +19,7 @@ std::atomic<std::size_t> failed_allocation_bytes{0};
 
 const std::map<std::string, std::pair<int (*)(int, char**), const char*>> kCommands = {
     {"devices", {pe::cli::run_devices, "list the Vulkan devices popengine sees, with the limits that matter"}},
+    {"inspect", {pe::cli::run_inspect, "what popengine sees in a BVH walk: joints, T-pose, heel strikes, cycle, channels"}},
     {"learn", {pe::cli::run_learn, "the main job: learn a walk with GA and QL, write a results folder"}},
     {"ga", {pe::cli::run_ga, "the paper's GA controller on a reference motion (default: the bundled walk)"}},
     {"ql", {pe::cli::run_ql, "the paper's Q-learning controller on a reference motion, B characters at once"}},

@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "errors.hpp"
+#include "motion/gait.hpp"
 
 namespace pe::motion {
 
@@ -77,16 +78,38 @@ void check_cycle(const Clip& clip, const ReferenceSpec& spec) {
                          ", does not lie inside " + clip_rows);
 }
 
-// Linear interpolation between the two rows around `row`. Interpolating the Euler angles channel by channel is
-// fine at these steps: samples are about five 120 Hz rows apart, the bundled walk's channels move at most ~31
-// degrees over such a step and none wraps through +-180, so a slerp would differ by far less than capture noise.
-float sample(const Clip& clip, std::uint32_t row_width, std::uint32_t column, double row) {
+// A column's values over every row, rotation columns unwrapped from the first motion row on (so a hip that
+// crosses +-180 degrees each stride is continuous and resampled the short way round, not through 0). The values
+// are not wrapped back: a BVH viewer reads 190 degrees as -170.
+std::vector<float> column_values(const Clip& clip, const ReferenceSpec& spec, std::uint32_t column) {
+    const std::uint32_t row_width = clip.channel_count();
+    std::vector<float> values;
+    values.reserve(clip.frame_count);
+    for (std::uint32_t row = 0; row < clip.frame_count; ++row) values.push_back(clip.motion[std::size_t(row) * row_width + column]);
+    std::uint32_t joint_first = 0;
+    for (const Joint& joint : clip.joints) {
+        const std::uint32_t count = std::uint32_t(joint.channels.size());
+        if (column < joint_first + count) {
+            if (joint.channels[column - joint_first] >= Channel::Xrotation && values.size() > 1) {
+                std::vector<float> motion(values.begin() + (spec.drop_first_row ? 1 : 0), values.end());
+                unwrap_degrees(motion);
+                std::copy(motion.begin(), motion.end(), values.end() - std::ptrdiff_t(motion.size()));
+            }
+            break;
+        }
+        joint_first += count;
+    }
+    return values;
+}
+
+// Linear interpolation between the two rows around `row`. Interpolating Euler angles channel by channel is fine
+// at these steps once unwrapped: samples are about five 120 Hz rows apart and the bundled walk's channels move
+// at most ~31 degrees over such a step, so a slerp would differ by far less than capture noise.
+float sample(const std::vector<float>& values, double row) {
     const auto below = static_cast<std::uint32_t>(std::floor(row));
     const double fraction = row - below;
-    const float at_below = clip.motion[std::size_t(below) * row_width + column];
-    if (fraction == 0.0) return at_below;   // also keeps a sample on the last row from reading past it
-    const float at_above = clip.motion[std::size_t(below + 1) * row_width + column];
-    return static_cast<float>(at_below + (double(at_above) - at_below) * fraction);
+    if (fraction == 0.0) return values[below];   // also keeps a sample on the last row from reading past it
+    return static_cast<float>(values[below] + (double(values[below + 1]) - values[below]) * fraction);
 }
 
 bool is_blank_char(char c) { return c == ' ' || c == '\t'; }
@@ -135,15 +158,27 @@ void append_row(std::string& text, const float* values, std::size_t count) {
 Reference extract_reference(const Clip& clip, const ReferenceSpec& spec) {
     check_cycle(clip, spec);
     const std::vector<std::uint32_t> columns = columns_of(clip, spec.channels);
-    const std::uint32_t row_width = clip.channel_count();
+    std::vector<std::vector<float>> values;
+    for (std::uint32_t column : columns) values.push_back(column_values(clip, spec, column));
     Reference reference;
     reference.channels = spec.channels;
     reference.frames = spec.frames;
-    for (std::uint32_t column : columns) reference.start.push_back(sample(clip, row_width, column, spec.sample_row(-1)));
+    for (const std::vector<float>& column : values) reference.start.push_back(sample(column, spec.sample_row(-1)));
     for (std::uint32_t k = 0; k < spec.frames; ++k)
-        for (std::uint32_t column : columns)
-            reference.values.push_back(sample(clip, row_width, column, spec.sample_row(static_cast<int>(k))));
+        for (const std::vector<float>& column : values) reference.values.push_back(sample(column, spec.sample_row(int(k))));
     return reference;
+}
+
+void unwrap_rotations(Reference& reference) {
+    for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
+        const std::string& name = reference.channels[t];
+        if (name.size() < 8 || name.compare(name.size() - 8, 8, "rotation") != 0) continue;
+        std::vector<float> values = {reference.start[t]};
+        for (std::uint32_t f = 0; f < reference.frames; ++f) values.push_back(reference.value(f, t));
+        unwrap_degrees(values);
+        reference.start[t] = values[0];
+        for (std::uint32_t f = 0; f < reference.frames; ++f) reference.values[std::size_t(f) * reference.transforms() + t] = values[f + 1];
+    }
 }
 
 Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Reference& learned) {
@@ -159,10 +194,12 @@ Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Refere
     clip.joints = original.joints;
     clip.frame_time = spec.frame_time(original);
     clip.frame_count = spec.frames;
-    clip.motion.reserve(std::size_t(spec.frames) * row_width);
-    for (std::uint32_t k = 0; k < spec.frames; ++k)
-        for (std::uint32_t column = 0; column < row_width; ++column)
-            clip.motion.push_back(sample(original, row_width, column, spec.sample_row(static_cast<int>(k))));
+    clip.motion.resize(std::size_t(spec.frames) * row_width);
+    for (std::uint32_t column = 0; column < row_width; ++column) {
+        const std::vector<float> values = column_values(original, spec, column);
+        for (std::uint32_t k = 0; k < spec.frames; ++k)
+            clip.motion[std::size_t(k) * row_width + column] = sample(values, spec.sample_row(int(k)));
+    }
     for (std::uint32_t k = 0; k < spec.frames; ++k)
         for (std::uint32_t t = 0; t < learned.transforms(); ++t)
             clip.motion[std::size_t(k) * row_width + learned_columns[t]] = learned.value(k, t);

@@ -50,6 +50,10 @@ struct ReferenceSpec {
 // is sample -1. A missing joint or channel, or a cycle outside the clip, is an InputError naming it.
 Reference extract_reference(const Clip& clip, const ReferenceSpec& spec = {});
 
+// Rotation channels (names ending in "rotation") made continuous from the start pose through the frames, so no
+// increment steps the long way round +-180 degrees; for references read from CSV.
+void unwrap_rotations(Reference& reference);
+
 // A clip of the spec's F frames at the resampled frame time, on the original skeleton: every channel resampled
 // from the original over the cycle, then the learned channels replaced by their learned values. It plays in any
 // BVH viewer.
