@@ -1,95 +1,15 @@
 #include "ga/checkpoint.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <bit>
-#include <cerrno>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <type_traits>
-
+#include "checkpoint_file.hpp"
 #include "errors.hpp"
 
 namespace pe::ga {
 namespace {
 
-// Numbers are stored as their bytes in memory: the format is little-endian on every machine that builds this.
-static_assert(std::endian::native == std::endian::little);
+using checkpoint::Reader;
+using checkpoint::Writer;
 
-constexpr char kMagic[8] = {'P', 'E', 'G', 'A', 'C', 'K', 'P', 'T'};
-constexpr std::size_t kHeaderBytes = sizeof(kMagic) + 4 + 4 + 8 + 8;
-
-std::uint64_t fnv1a64(const char* data, std::size_t bytes) {
-    std::uint64_t hash = 14695981039346656037ull;
-    for (std::size_t i = 0; i < bytes; ++i) {
-        hash ^= static_cast<unsigned char>(data[i]);
-        hash *= 1099511628211ull;
-    }
-    return hash;
-}
-
-class Writer {
-public:
-    template <typename T>
-    void put(T value) {
-        static_assert(std::is_trivially_copyable_v<T>);
-        bytes_.append(reinterpret_cast<const char*>(&value), sizeof(T));
-    }
-    template <typename T>
-    void put_vector(const std::vector<T>& values) {
-        put(std::uint64_t(values.size()));
-        if (!values.empty()) bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
-    }
-    void put_string(const std::string& text) {
-        put(std::uint64_t(text.size()));
-        bytes_ += text;
-    }
-    const std::string& bytes() const { return bytes_; }
-
-private:
-    std::string bytes_;
-};
-
-// Every read is bounds-checked: a checkpoint that passes its checksum but is inconsistent is still refused.
-class Reader {
-public:
-    Reader(const std::string& path, const char* data, std::size_t bytes) : path_(path), data_(data), left_(bytes) {}
-
-    template <typename T>
-    T get() {
-        T value;
-        std::memcpy(&value, take(sizeof(T)), sizeof(T));
-        return value;
-    }
-    template <typename T>
-    std::vector<T> get_vector() {
-        const auto count = get<std::uint64_t>();
-        if (count > left_ / sizeof(T)) malformed();
-        std::vector<T> values(count);
-        const char* bytes = take(count * sizeof(T));
-        if (count > 0) std::memcpy(values.data(), bytes, count * sizeof(T));   // an empty vector's data() may be null
-        return values;
-    }
-    bool at_end() const { return left_ == 0; }
-    [[noreturn]] void malformed() const {
-        throw InputError("ga: the checkpoint " + path_ + " is inconsistent with itself (written by another program?)");
-    }
-
-private:
-    const char* take(std::size_t bytes) {
-        if (bytes > left_) malformed();
-        const char* at = data_;
-        data_ += bytes;
-        left_ -= bytes;
-        return at;
-    }
-    const std::string& path_;
-    const char* data_;
-    std::size_t left_;
-};
+constexpr checkpoint::Format kFormat{"ga", "GA", {'P', 'E', 'G', 'A', 'C', 'K', 'P', 'T'}, kCheckpointVersion};
 
 std::string payload_of(const Checkpoint& checkpoint) {
     Writer out;
@@ -115,7 +35,7 @@ std::string payload_of(const Checkpoint& checkpoint) {
 }
 
 Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size_t bytes) {
-    Reader in(path, payload, bytes);
+    Reader in(kFormat, path, payload, bytes);
     Checkpoint checkpoint;
     checkpoint.fingerprint = in.get<std::uint64_t>();
     checkpoint.generation = in.get<std::uint32_t>();
@@ -151,20 +71,6 @@ Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size
         in.malformed();
     }
     return checkpoint;
-}
-
-[[noreturn]] void cannot_write(const std::string& path, const std::string& why) {
-    throw InputError("ga: cannot write the checkpoint " + path + ": " + why);
-}
-
-void write_all(int fd, const char* data, std::size_t bytes, const std::string& path) {
-    while (bytes > 0) {
-        const ssize_t written = ::write(fd, data, bytes);
-        if (written < 0 && errno == EINTR) continue;
-        if (written <= 0) cannot_write(path, std::strerror(errno));
-        data += written;
-        bytes -= std::size_t(written);
-    }
 }
 
 }  // namespace
@@ -205,71 +111,16 @@ std::uint64_t fingerprint(const Config& config, const motion::Reference& referen
     for (const std::string& channel : reference.channels) out.put_string(channel);
     out.put_vector(reference.start);
     out.put_vector(reference.values);
-    return fnv1a64(out.bytes().data(), out.bytes().size());
+    return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
 }
 
 void write_checkpoint(const std::string& path, const Checkpoint& checkpoint) {
-    const std::string payload = payload_of(checkpoint);
-    Writer header;
-    for (char c : kMagic) header.put(c);
-    header.put(kCheckpointVersion);
-    header.put(std::uint32_t(0));
-    header.put(std::uint64_t(payload.size()));
-    header.put(fnv1a64(payload.data(), payload.size()));
-
-    // The process id keeps two processes writing the same checkpoint from sharing a temporary file.
-    const std::string temporary = path + ".tmp" + std::to_string(::getpid());
-    const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) cannot_write(path, std::strerror(errno));
-    try {
-        write_all(fd, header.bytes().data(), header.bytes().size(), path);
-        write_all(fd, payload.data(), payload.size(), path);
-        if (::fsync(fd) != 0) cannot_write(path, std::strerror(errno));
-    } catch (...) {
-        ::close(fd);
-        ::unlink(temporary.c_str());
-        throw;
-    }
-    if (::close(fd) != 0 || ::rename(temporary.c_str(), path.c_str()) != 0) {
-        const std::string why = std::strerror(errno);
-        ::unlink(temporary.c_str());
-        cannot_write(path, why);
-    }
-    // The rename is durable once the folder's entry is on disk too.
-    const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
-    const int folder_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (folder_fd >= 0) {
-        ::fsync(folder_fd);
-        ::close(folder_fd);
-    }
+    checkpoint::write_file(path, kFormat, payload_of(checkpoint));
 }
 
 Checkpoint read_checkpoint(const std::string& path) {
-    std::ifstream file(path, std::ios::binary);
-    if (!file) throw InputError("ga: cannot read the checkpoint " + path + ": " + std::strerror(errno));
-    const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-    if (bytes.size() < kHeaderBytes || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
-        throw InputError("ga: " + path + " is not a popengine GA checkpoint");
-    }
-    Reader header(path, bytes.data() + sizeof(kMagic), kHeaderBytes - sizeof(kMagic));
-    const auto version = header.get<std::uint32_t>();
-    header.get<std::uint32_t>();
-    const auto payload_bytes = header.get<std::uint64_t>();
-    const auto checksum = header.get<std::uint64_t>();
-    if (version != kCheckpointVersion) {
-        throw InputError("ga: the checkpoint " + path + " has format version " + std::to_string(version) +
-                         "; this popengine reads version " + std::to_string(kCheckpointVersion));
-    }
-    if (payload_bytes != bytes.size() - kHeaderBytes) {
-        throw InputError("ga: the checkpoint " + path + " is truncated or extended: its header announces " +
-                         std::to_string(payload_bytes) + " payload bytes, the file holds " +
-                         std::to_string(bytes.size() - kHeaderBytes));
-    }
-    const char* payload = bytes.data() + kHeaderBytes;
-    if (fnv1a64(payload, payload_bytes) != checksum) {
-        throw InputError("ga: the checkpoint " + path + " is corrupt: its checksum does not match its contents");
-    }
-    return checkpoint_of(path, payload, payload_bytes);
+    const std::string payload = checkpoint::read_payload(path, kFormat);
+    return checkpoint_of(path, payload.data(), payload.size());
 }
 
 }  // namespace pe::ga

@@ -2,8 +2,9 @@
 // random draw is keyed by (seed, population, generation), so a resumed run repeats the uninterrupted one bit for
 // bit on the same backend.
 //
-// File format (little-endian): the magic "PEGACKPT", a u32 version, a u32 of zero, the u64 payload length and
-// the FNV-1a 64 hash of the payload, then the payload. Files are written to a temporary name, fsynced and renamed.
+// File format (host/checkpoint_file.hpp, little-endian): the magic "PEGACKPT", a u32 version, a u32 of zero, the
+// u64 payload length and the FNV-1a 64 hash of the payload, then the payload. Files are written to a temporary
+// name, fsynced and renamed.
 #pragma once
 #include <cstdint>
 #include <string>

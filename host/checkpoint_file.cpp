@@ -1,0 +1,115 @@
+#include "checkpoint_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <bit>
+#include <cerrno>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "errors.hpp"
+
+namespace pe::checkpoint {
+namespace {
+
+static_assert(std::endian::native == std::endian::little);
+
+constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
+
+[[noreturn]] void cannot_write(const std::string& path, const Format& format, const std::string& why) {
+    throw InputError(std::string(format.command) + ": cannot write the checkpoint " + path + ": " + why);
+}
+
+void write_all(int fd, const char* data, std::size_t bytes, const std::string& path, const Format& format) {
+    while (bytes > 0) {
+        const ssize_t written = ::write(fd, data, bytes);
+        if (written < 0 && errno == EINTR) continue;
+        if (written <= 0) cannot_write(path, format, std::strerror(errno));
+        data += written;
+        bytes -= std::size_t(written);
+    }
+}
+
+}  // namespace
+
+std::uint64_t fnv1a64(const char* data, std::size_t bytes) {
+    std::uint64_t hash = 14695981039346656037ull;
+    for (std::size_t i = 0; i < bytes; ++i) {
+        hash ^= static_cast<unsigned char>(data[i]);
+        hash *= 1099511628211ull;
+    }
+    return hash;
+}
+
+void Reader::malformed() const {
+    throw InputError(std::string(format_.command) + ": the checkpoint " + path_ +
+                     " is inconsistent with itself (written by another program?)");
+}
+
+void write_file(const std::string& path, const Format& format, const std::string& payload) {
+    Writer header;
+    for (char c : format.magic) header.put(c);
+    header.put(format.version);
+    header.put(std::uint32_t(0));
+    header.put(std::uint64_t(payload.size()));
+    header.put(fnv1a64(payload.data(), payload.size()));
+
+    // The process id keeps two processes writing the same checkpoint from sharing a temporary file.
+    const std::string temporary = path + ".tmp" + std::to_string(::getpid());
+    const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) cannot_write(path, format, std::strerror(errno));
+    try {
+        write_all(fd, header.bytes().data(), header.bytes().size(), path, format);
+        write_all(fd, payload.data(), payload.size(), path, format);
+        if (::fsync(fd) != 0) cannot_write(path, format, std::strerror(errno));
+    } catch (...) {
+        ::close(fd);
+        ::unlink(temporary.c_str());
+        throw;
+    }
+    if (::close(fd) != 0 || ::rename(temporary.c_str(), path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        ::unlink(temporary.c_str());
+        cannot_write(path, format, why);
+    }
+    // The rename is durable once the folder's entry is on disk too.
+    const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
+    const int folder_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (folder_fd >= 0) {
+        ::fsync(folder_fd);
+        ::close(folder_fd);
+    }
+}
+
+std::string read_payload(const std::string& path, const Format& format) {
+    const std::string prefix = std::string(format.command) + ": ";
+    std::ifstream file(path, std::ios::binary);
+    if (!file) throw InputError(prefix + "cannot read the checkpoint " + path + ": " + std::strerror(errno));
+    std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    if (bytes.size() < kHeaderBytes || std::memcmp(bytes.data(), format.magic, sizeof(format.magic)) != 0) {
+        throw InputError(prefix + path + " is not a popengine " + format.kind + " checkpoint");
+    }
+    Reader header(format, path, bytes.data() + sizeof(format.magic), kHeaderBytes - sizeof(format.magic));
+    const auto version = header.get<std::uint32_t>();
+    header.get<std::uint32_t>();
+    const auto payload_bytes = header.get<std::uint64_t>();
+    const auto checksum = header.get<std::uint64_t>();
+    if (version != format.version) {
+        throw InputError(prefix + "the checkpoint " + path + " has format version " + std::to_string(version) +
+                         "; this popengine reads version " + std::to_string(format.version));
+    }
+    if (payload_bytes != bytes.size() - kHeaderBytes) {
+        throw InputError(prefix + "the checkpoint " + path + " is truncated or extended: its header announces " +
+                         std::to_string(payload_bytes) + " payload bytes, the file holds " +
+                         std::to_string(bytes.size() - kHeaderBytes));
+    }
+    bytes.erase(0, kHeaderBytes);   // in place: a checkpoint's genes or tables may be large
+    if (fnv1a64(bytes.data(), bytes.size()) != checksum) {
+        throw InputError(prefix + "the checkpoint " + path + " is corrupt: its checksum does not match its contents");
+    }
+    return bytes;
+}
+
+}  // namespace pe::checkpoint
