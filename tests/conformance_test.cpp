@@ -4,6 +4,8 @@
 // -ffp-contract=off), and within kRelativeBound on any other device, whose division and square root may round
 // differently. "chunk" cases run the Vulkan backend under the tile-plan seam (POPENGINE_CAP_*), so that a small
 // batch is split over several buffers, bindings and dispatches as a batch beyond the device's limits is.
+// "staging" cases run the whole table again under the discrete-memory seam (POPENGINE_VULKAN_DISCRETE_MEMORY):
+// genes in memory the host cannot map, staging copies, flushes and invalidates, as on a discrete GPU.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -34,6 +36,7 @@ struct Case {
     float blend_rate = -1.0f;
     double mutation_rate = 0.05;
     bool chunked = false;
+    bool staging = false;
 };
 
 void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
@@ -192,6 +195,7 @@ TEST_P(Conformance, VulkanMatchesCpu) {
     auto cpu = pe::make_cpu_backend(0);
     const Outcome expected = run_case(*cpu, c);
     if (c.chunked) set_chunk_caps(c.shape);
+    if (c.staging) setenv("POPENGINE_VULKAN_DISCRETE_MEMORY", "1", 1);
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
     const bool exact = vulkan->device_description().find("llvmpipe") != std::string::npos;
     const Outcome actual = run_case(*vulkan, c);
@@ -212,7 +216,18 @@ TEST_P(Conformance, TheCaseDoesWork) {
               *std::max_element(outcome.costs.begin(), outcome.costs.end()));
 }
 
+std::vector<Case> staging_cases() {
+    std::vector<Case> cases = conformance_cases();
+    for (Case& c : cases) {
+        c.name = "staging_" + c.name;
+        c.staging = true;
+    }
+    return cases;
+}
+
 INSTANTIATE_TEST_SUITE_P(Table, Conformance, testing::ValuesIn(conformance_cases()),
+                         [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
+INSTANTIATE_TEST_SUITE_P(Staging, Conformance, testing::ValuesIn(staging_cases()),
                          [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
 
 }  // namespace

@@ -9,7 +9,6 @@
 
 #include "backend.hpp"
 #include "backends/ql_learners.hpp"
-#include "backends/ql_learners.hpp"
 #include "backends/shaders.hpp"
 #include "errors.hpp"
 #include "thread_pool.hpp"
@@ -158,8 +157,7 @@ public:
         batch.check_cost_span(costs);
         if (!vb.evaluate_sequence) vb.evaluate_sequence = record_evaluate(vb);
         vb.evaluate_sequence->run();
-        slots_to_chromosome_major(batch.shape(), batch.layout(),
-                                  {static_cast<const float*>(vb.costs.mapped()), batch.layout().slots()}, costs);
+        slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
     }
 
     void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
@@ -212,6 +210,7 @@ public:
         const std::uint32_t n = batch.shape().chromosomes;
         for (std::uint32_t p = 0; p < batch.shape().populations; ++p)
             for (std::uint32_t c = 0; c < n; ++c) slots[batch.layout().slot(p, c)] = chosen[std::size_t(p) * n + c];
+        vb.chosen.flush();
         if (!vb.write_sequence) vb.write_sequence = record_initial(vb, 0, true);
         vb.write_sequence->run();
         slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
@@ -248,9 +247,11 @@ public:
                 {(count + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, count, generation};
             std::memcpy(dispatch + k * vb.dispatch_stride, &counts, sizeof(counts));
         }
+        vb.children.flush();
+        vb.breed_dispatch.flush();
         if (!vb.breed_sequence) vb.breed_sequence = record_breed(vb);
         vb.breed_sequence->run();
-        const float* costs = static_cast<const float*>(vb.costs.mapped());
+        const float* costs = mapped_costs(vb).data();
         for (std::size_t i = 0; i < children.size(); ++i) {
             child_costs[i] = costs[layout.slot(children[i].population, children[i].chromosome)];
         }
@@ -293,35 +294,13 @@ public:
 
     std::vector<float> read_chromosomes(const Batch& batch,
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
+        for (auto [p, c] : which) check_chromosome(batch, p, c);
         const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
-        const TileLayout& layout = batch.layout();
-        std::vector<std::vector<float>> downloaded(vb.gene_segments.size());
-        std::vector<std::uint64_t> first_tile_of_segment;
-        std::uint64_t first = 0;
-        for (std::uint64_t tiles : vb.plan.segment_tiles) {
-            first_tile_of_segment.push_back(first);
-            first += tiles;
-        }
-        std::vector<float> genes;
-        genes.reserve(which.size() * layout.genes);
-        for (auto [p, c] : which) {
-            check_chromosome(batch, p, c);
-            const std::uint64_t tile = std::uint64_t(p) * layout.tiles_per_population + c / layout.tile_width;
-            const auto segment = std::size_t(std::upper_bound(first_tile_of_segment.begin(), first_tile_of_segment.end(), tile) -
-                                             first_tile_of_segment.begin() - 1);
-            const float* base = static_cast<const float*>(vb.gene_segments[segment].mapped());
-            if (!base) {
-                // Device-only memory: bring the segment over once.
-                if (downloaded[segment].empty()) {
-                    downloaded[segment].resize(vb.gene_segments[segment].size() / 4);
-                    context_.download(vb.gene_segments[segment], 0, downloaded[segment].data(), vb.gene_segments[segment].size());
-                }
-                base = downloaded[segment].data();
-            }
-            const std::uint64_t offset = first_tile_of_segment[segment] * layout.tile_floats();
-            for (std::uint32_t g = 0; g < layout.genes; ++g) genes.push_back(base[layout.gene(p, c, g) - offset]);
-        }
-        return genes;
+        if (which.empty()) return {};
+        if (vb.gene_segments.front().mapped()) return read_mapped_chromosomes(vb, which);
+        // Made non-const by create_batch; the gather changes only the migrant buffers, which hold nothing between
+        // calls.
+        return gather_chromosomes(const_cast<VulkanBatch&>(vb), which);
     }
 
     std::vector<std::uint32_t> philox_blocks(std::uint64_t seed, std::array<std::uint32_t, 4> first,
@@ -334,6 +313,7 @@ public:
         vk::Sequence sequence(context_);
         sequence.dispatch(context_.pipeline(shaders::philox_fill, {}), bindings, &push, (blocks + 63) / 64);
         sequence.run();
+        words.invalidate();
         const auto* mapped = static_cast<const std::uint32_t*>(words.mapped());
         return {mapped, mapped + std::size_t(blocks) * 4};
     }
@@ -358,7 +338,9 @@ private:
         return vb;
     }
 
+    // After a run that wrote the costs.
     static std::span<const float> mapped_costs(const VulkanBatch& batch) {
+        batch.costs.invalidate();
         return {static_cast<const float*>(batch.costs.mapped()), batch.layout().slots()};
     }
 
@@ -384,6 +366,51 @@ private:
             sequence->dispatch(pipeline, bindings, &push, chunk.tiles);
         }
         return sequence;
+    }
+
+    // Host-visible genes (lavapipe, unified memory): read in place.
+    std::vector<float> read_mapped_chromosomes(const VulkanBatch& batch,
+                                               std::span<const std::pair<std::uint32_t, std::uint32_t>> which) const {
+        const TileLayout& layout = batch.layout();
+        std::vector<std::uint64_t> first_tile_of_segment;
+        std::uint64_t first = 0;
+        for (std::uint64_t tiles : batch.plan.segment_tiles) {
+            first_tile_of_segment.push_back(first);
+            first += tiles;
+        }
+        for (const vk::Buffer& segment : batch.gene_segments) segment.invalidate();
+        std::vector<float> genes;
+        genes.reserve(which.size() * layout.genes);
+        for (auto [p, c] : which) {
+            const std::uint64_t tile = std::uint64_t(p) * layout.tiles_per_population + c / layout.tile_width;
+            const auto segment = std::size_t(std::upper_bound(first_tile_of_segment.begin(), first_tile_of_segment.end(), tile) -
+                                             first_tile_of_segment.begin() - 1);
+            const float* base = static_cast<const float*>(batch.gene_segments[segment].mapped());
+            const std::uint64_t offset = first_tile_of_segment[segment] * layout.tile_floats();
+            for (std::uint32_t g = 0; g < layout.genes; ++g) genes.push_back(base[layout.gene(p, c, g) - offset]);
+        }
+        return genes;
+    }
+
+    // Device-only genes: ga_migrate gathers the chromosomes into the migrants buffer (nothing is scattered), and
+    // only those (genes + 1) x 4 bytes each cross to the host.
+    std::vector<float> gather_chromosomes(VulkanBatch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which) {
+        prepare_migrants(batch, std::uint32_t(which.size()));
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> gathers;
+        for (std::uint32_t i = 0; i < which.size(); ++i) gathers.push_back({batch.layout().slot(which[i].first, which[i].second), i});
+        write_moves(batch, 0, gathers);
+        write_moves(batch, 1, {});
+        if (!batch.migrate_sequence) batch.migrate_sequence = record_moves(batch, true);
+        batch.migrate_sequence->run();
+        batch.migrants.invalidate();
+        const std::uint32_t g_count = batch.shape().genes;
+        const auto* migrants = static_cast<const float*>(batch.migrants.mapped());
+        std::vector<float> genes;
+        genes.reserve(which.size() * g_count);
+        for (std::size_t i = 0; i < which.size(); ++i) {
+            genes.insert(genes.end(), migrants + i * (g_count + 1), migrants + i * (g_count + 1) + g_count);
+        }
+        return genes;
     }
 
     // Buffers for `count` migrants, made (and the recordings that bind them dropped) when more are needed.
@@ -437,6 +464,8 @@ private:
                 {(count + shaders::kMigrateWorkgroupSize - 1) / shaders::kMigrateWorkgroupSize, 1, 1}, count};
             std::memcpy(dispatch + (2 * k + std::size_t(direction)) * move_dispatch_stride(), &counts, sizeof(counts));
         }
+        batch.moves.flush();
+        batch.move_dispatch.flush();
     }
 
     // Gathers from every chunk (when `gather`), then, after a barrier, scatters into every chunk.

@@ -44,6 +44,14 @@ bool device_lost_injected() {
     return ++submissions > std::strtoull(after, nullptr, 10);
 }
 
+// Test seam: lavapipe's memory is all host-visible and coherent, so the paths of a discrete GPU (staging copies,
+// device-side gathers, flush and invalidate) never run there. POPENGINE_VULKAN_DISCRETE_MEMORY=1 makes the
+// Context treat device buffers as not host-visible and staging buffers as not coherent.
+bool discrete_memory_requested() {
+    const char* value = std::getenv("POPENGINE_VULKAN_DISCRETE_MEMORY");
+    return value && *value && std::strcmp(value, "0") != 0;
+}
+
 void check(VkResult result, const char* call) {
     if (result != VK_SUCCESS) throw Error(std::string("Vulkan: ") + call + " failed: " + result_name(result), result);
 }
@@ -314,7 +322,8 @@ std::vector<DeviceInfo> enumerate_devices() {
     return infos;
 }
 
-Context::Context(Options options) : validation_(options.validation) {
+Context::Context(Options options)
+    : validation_(options.validation), simulate_discrete_memory_(discrete_memory_requested()) {
     load_global(fn_);
     instance_ = create_instance(fn_, validation_, &messenger_);
     try {
@@ -422,6 +431,13 @@ std::uint32_t Context::memory_type_for(std::uint32_t allowed_types, MemoryUse us
     return *fallback;
 }
 
+VkMemoryPropertyFlags Context::memory_flags_for(std::uint32_t type, MemoryUse use) const {
+    VkMemoryPropertyFlags flags = memory_.memoryTypes[type].propertyFlags;
+    if (!simulate_discrete_memory_) return flags;
+    if (use == MemoryUse::device) return flags & ~(VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    return flags & ~VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+}
+
 const Pipeline& Context::pipeline(const Shader& shader, const std::vector<std::uint32_t>& specialization) {
     auto key = std::make_pair(&shader, specialization);
     if (auto found = pipelines_.find(key); found != pipelines_.end()) return found->second;
@@ -498,10 +514,12 @@ void Context::upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDe
     if (bytes == 0) return;
     if (buffer.mapped()) {
         std::memcpy(static_cast<char*>(buffer.mapped()) + offset, data, bytes);
+        buffer.flush();
         return;
     }
     Buffer staging(*this, bytes, MemoryUse::upload);
     std::memcpy(staging.mapped(), data, bytes);
+    staging.flush();
     Sequence copy(*this);
     copy.copy(staging, 0, buffer, offset, bytes).run();
 }
@@ -509,12 +527,14 @@ void Context::upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDe
 void Context::download(const Buffer& buffer, VkDeviceSize offset, void* data, VkDeviceSize bytes) {
     if (bytes == 0) return;
     if (buffer.mapped()) {
+        buffer.invalidate();
         std::memcpy(data, static_cast<const char*>(buffer.mapped()) + offset, bytes);
         return;
     }
     Buffer staging(*this, bytes, MemoryUse::readback);
     Sequence copy(*this);
     copy.copy(buffer, offset, staging, 0, bytes).run();
+    staging.invalidate();
     std::memcpy(data, staging.mapped(), bytes);
 }
 
@@ -544,13 +564,29 @@ Buffer::Buffer(Context& context, VkDeviceSize bytes, MemoryUse use) : context_(&
                         result_name(result), result);
         }
         check(fn.vkBindBufferMemory(context.device(), buffer_, memory_, 0), "vkBindBufferMemory");
-        if (context.memory_type_flags(allocate.memoryTypeIndex) & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
+        const VkMemoryPropertyFlags flags = context.memory_flags_for(allocate.memoryTypeIndex, use);
+        if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
             check(fn.vkMapMemory(context.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+            coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
         }
     } catch (...) {
         release();
         throw;
     }
+}
+
+// The whole allocation: VK_WHOLE_SIZE from 0 needs no rounding to nonCoherentAtomSize.
+void Buffer::flush() const {
+    if (!mapped_ || coherent_) return;
+    const VkMappedMemoryRange range{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, memory_, 0, VK_WHOLE_SIZE};
+    check(context_->fn().vkFlushMappedMemoryRanges(context_->device(), 1, &range), "vkFlushMappedMemoryRanges");
+}
+
+void Buffer::invalidate() const {
+    if (!mapped_ || coherent_) return;
+    const VkMappedMemoryRange range{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, memory_, 0, VK_WHOLE_SIZE};
+    check(context_->fn().vkInvalidateMappedMemoryRanges(context_->device(), 1, &range),
+          "vkInvalidateMappedMemoryRanges");
 }
 
 Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
@@ -563,6 +599,7 @@ Buffer& Buffer::operator=(Buffer&& other) noexcept {
         memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
         size_ = std::exchange(other.size_, 0);
         mapped_ = std::exchange(other.mapped_, nullptr);
+        coherent_ = std::exchange(other.coherent_, true);
     }
     return *this;
 }

@@ -94,6 +94,10 @@ public:
     VkDeviceSize size() const { return size_; }
     // Host address of the contents where the memory is host-visible (always on lavapipe), else null.
     void* mapped() const { return mapped_; }
+    // Where the mapped memory is not host-coherent: after the host writes it, flush() before the device reads;
+    // after the device writes it, invalidate() before the host reads. Both do nothing on coherent memory.
+    void flush() const;
+    void invalidate() const;
 
 private:
     void release();
@@ -102,6 +106,7 @@ private:
     VkDeviceMemory memory_ = VK_NULL_HANDLE;
     VkDeviceSize size_ = 0;
     void* mapped_ = nullptr;
+    bool coherent_ = true;
 };
 
 // A range of a buffer bound to one storage-buffer binding.
@@ -145,7 +150,11 @@ public:
     VkCommandPool command_pool() const { return command_pool_; }
     bool validation_enabled() const { return validation_; }
     std::uint32_t memory_type_for(std::uint32_t allowed_types, MemoryUse use) const;
-    VkMemoryPropertyFlags memory_type_flags(std::uint32_t type) const { return memory_.memoryTypes[type].propertyFlags; }
+    // The properties a buffer of `use` in memory type `type` is treated as having: the type's own, less
+    // host visibility (device use) and coherence (upload, readback) under the discrete-memory seam.
+    VkMemoryPropertyFlags memory_flags_for(std::uint32_t type, MemoryUse use) const;
+    // True under the test seam POPENGINE_VULKAN_DISCRETE_MEMORY=1, read when the Context is made.
+    bool simulates_discrete_memory() const { return simulate_discrete_memory_; }
 
     // Built once per (shader, specialization constants) and kept for the Context's life.
     const Pipeline& pipeline(const Shader& shader, const std::vector<std::uint32_t>& specialization);
@@ -172,6 +181,7 @@ private:
     VkPhysicalDeviceMemoryProperties memory_{};
     DeviceInfo info_;
     bool validation_ = false;
+    bool simulate_discrete_memory_ = false;
     std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
 };
 

@@ -35,6 +35,8 @@
     X(vkBindBufferMemory)                \
     X(vkMapMemory)                       \
     X(vkUnmapMemory)                     \
+    X(vkFlushMappedMemoryRanges)         \
+    X(vkInvalidateMappedMemoryRanges)    \
     X(vkCreateShaderModule)              \
     X(vkDestroyShaderModule)             \
     X(vkCreateDescriptorSetLayout)       \
