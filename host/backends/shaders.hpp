@@ -10,6 +10,7 @@ extern const std::span<const std::uint32_t> philox_fill;
 extern const std::span<const std::uint32_t> ga_init;
 extern const std::span<const std::uint32_t> ga_breed;
 extern const std::span<const std::uint32_t> ga_migrate;
+extern const std::span<const std::uint32_t> ql;
 }  // namespace pe::spirv
 
 namespace pe::shaders {
