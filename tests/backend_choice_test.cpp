@@ -37,9 +37,30 @@ TEST_F(NoVulkanLoader, AutoFallsBackToTheCpuWithOneLine) {
     EXPECT_EQ(std::count(said.begin(), said.end(), '\n'), 1);
 }
 
-TEST(BackendChoice, AutoPicksVulkanWhereADeviceExists) {
+// `auto` takes Vulkan only where a device is a GPU; where every device is a CPU implementation (lavapipe), the
+// CPU backend, with one line that names the device. The oracle is the loader's own device list.
+TEST(BackendChoice, AutoPicksVulkanOnlyWhereAGpuExists) {
+    const std::vector<pe::vk::DeviceInfo> devices = pe::vk::enumerate_devices();
+    const bool gpu = std::any_of(devices.begin(), devices.end(), [](const pe::vk::DeviceInfo& d) {
+        return d.usable() && d.type != VK_PHYSICAL_DEVICE_TYPE_CPU;
+    });
     std::ostringstream notices;
     auto backend = pe::make_backend({pe::BackendChoice::automatic, std::nullopt, 0}, notices);
+    const std::string said = notices.str();
+    if (gpu) {
+        EXPECT_EQ(backend->name(), "vulkan");
+        EXPECT_TRUE(said.empty()) << said;
+    } else {
+        EXPECT_EQ(backend->name(), "cpu");
+        EXPECT_NE(said.find("CPU implementation (" + devices.front().name), std::string::npos) << said;
+        EXPECT_NE(said.find("using the CPU backend"), std::string::npos) << said;
+        EXPECT_EQ(std::count(said.begin(), said.end(), '\n'), 1) << said;
+    }
+}
+
+TEST(BackendChoice, ExplicitVulkanSelectsACpuImplementationToo) {
+    std::ostringstream notices;
+    auto backend = pe::make_backend({pe::BackendChoice::vulkan, std::nullopt, 0}, notices);
     EXPECT_EQ(backend->name(), "vulkan");
     EXPECT_TRUE(notices.str().empty());
 }

@@ -229,6 +229,7 @@ int run_learn(int argc, char** argv) {
               << ("QL best of " + std::to_string(ql_config.characters) + ", " + std::to_string(ql_config.steps) + " steps")
               << std::right << std::setw(12) << ql_config.iterations << std::setw(14) << ql_error << std::setw(12)
               << ql_result.learn_seconds << "\n"
+              << "backend: " << backend->name() << " (" << backend->device_description() << ")\n"
               << "motion error: mean |learned - original| over " << reference.frames << " frames x " << reference.transforms()
               << " channels (" << reference.channels.front() << " ... in the file's units and degrees)\n"
               << "wrote " << flags.text("out") << "/: ";
