@@ -26,7 +26,7 @@ std::vector<Flag> reference_flags() {
 std::vector<Flag> backend_flags() {
     using Kind = Flag::Kind;
     return {
-        {"backend", Kind::choice, "auto", "where the kernels run (auto: Vulkan if a device exists, else CPU)", 0, 0,
+        {"backend", Kind::choice, "auto", "where the kernels run (auto: Vulkan where a GPU exists, else CPU)", 0, 0,
          {"auto", "cpu", "vulkan"}},
         {"device", Kind::integer, "", "Vulkan device index (see popengine devices); default the best", 0, 1000},
     };
