@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 
@@ -23,7 +24,7 @@ TEST(CliLearn, WritesTheWholeResultsFolder) {
     ASSERT_EQ(run.exit_code, 0) << run.output;
     for (const char* name : {"reference.csv", "ga_learned.csv", "ql_learned.csv", "reference_vs_learned.csv",
                              "error_per_iteration.csv", "error_per_iteration.svg", "reference_cycle.bvh",
-                             "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg", "summary.json"}) {
+                             "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg", "preview.svg", "summary.json"}) {
         EXPECT_TRUE(fs::exists(out / name)) << name;
     }
     EXPECT_NE(run.output.find("motion error"), std::string::npos) << run.output;
@@ -174,6 +175,23 @@ TEST(CliLearn, LearnsAGeneratedSkeletonWithNoFlags) {
             EXPECT_NEAR(t == 2 ? std::abs(std::remainder(difference, 360.0f)) : difference, t == 2 ? 180.0f : 0.0f, 1e-3f)
                 << "frame " << f << " channel " << t;
         }
+}
+
+// preview.svg loops the three clips' 25 frames: one discrete visibility animation per frame and clip, each lasting
+// the cycle (25 x the resampled frame time, 0.0083333 s x 131 / 25).
+TEST(CliLearn, PreviewAnimatesEveryFrameOfTheThreeClipsOverOneCycle) {
+    pe::test::TemporaryFolder folder("learn_preview");
+    const fs::path out = folder.path() / "results";
+    ASSERT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --out " + out.string()).exit_code, 0);
+    std::ifstream in(out / "preview.svg");
+    const std::string svg((std::istreambuf_iterator<char>(in)), {});
+    std::size_t animations = 0;
+    for (std::size_t at = svg.find("<animate "); at != std::string::npos; at = svg.find("<animate ", at + 1)) {
+        ++animations;
+        EXPECT_EQ(svg.compare(svg.find("dur=\"", at), 13, "dur=\"1.0917s\""), 0) << svg.substr(at, 200);
+    }
+    EXPECT_EQ(animations, 3u * 25u);
+    EXPECT_EQ(svg.find("NaN"), std::string::npos);
 }
 
 }  // namespace

@@ -218,4 +218,14 @@ TEST(MotionReference, ApplyLearnedRejectsMismatchedFrames) {
     expect_error_mentions([&] { pe::motion::apply_learned(walk(), spec, learned); }, {"Wposition"});
 }
 
+// 0.0083333 x 131 / 24 = 0.045485929166...: written to the nanosecond, as a BVH file would state it.
+TEST(MotionReference, ResampledFrameTimeIsRoundedToTheNanosecond) {
+    ReferenceSpec spec;
+    spec.frames = 24;
+    EXPECT_EQ(spec.frame_time(walk()), 0.045485929);
+    std::ostringstream out;
+    pe::motion::write_bvh(out, pe::motion::apply_learned(walk(), spec, pe::motion::extract_reference(walk(), spec)));
+    EXPECT_NE(out.str().find("\nFrame Time: 0.045485929\n"), std::string::npos);
+}
+
 }  // namespace

@@ -1,6 +1,7 @@
 // `popengine learn`, the main job: learns the reference walk with the GA (the paper's settings) and with QL on
 // the best available backend, and writes a results folder: learned BVH files, reference-vs-learned values, the
-// error per iteration (the paper's Figure 8) as CSV and SVG, a filmstrip of the skeletons, and a summary.
+// error per iteration (the paper's Figure 8) as CSV and SVG, a filmstrip and a looping animation of the
+// skeletons, and a summary.
 #include <unistd.h>
 
 #include <fstream>
@@ -165,12 +166,11 @@ int run_learn(int argc, char** argv) {
         std::vector<std::uint32_t> frames;
         for (std::uint32_t f = 0; f < reference.frames; f += std::max(1u, reference.frames / 6)) frames.push_back(f);
         write_text(folder.file("filmstrip.svg"),
-                   report::filmstrip_svg("Reference and learned walks over the cycle",
-                                         {{"reference", "#444444", &reference_clip},
-                                          {"GA", "#1f77b4", &ga_clip},
-                                          {"QL", "#ff7f0e", &ql_clip}},
-                                         frames));
-        written.insert(written.end(), {"reference_cycle.bvh", "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg"});
+                   report::filmstrip_svg("Reference and learned walks over the cycle", clips, frames, view));
+        write_text(folder.file("preview.svg"),
+                   report::animated_svg("Reference and learned walks, looping (open in a browser)", clips, view));
+        written.insert(written.end(),
+                       {"reference_cycle.bvh", "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg", "preview.svg"});
     }
 
     const double ga_error = ga_trial.motion_error;

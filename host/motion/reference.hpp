@@ -1,6 +1,7 @@
 // The learning reference: F frames of T learnable transformation values (the paper: 25 frames of waist z and y
 // translation and the x-rotation of both hips and knees), and the pose the character starts from.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <iosfwd>
 #include <string>
@@ -42,8 +43,11 @@ struct ReferenceSpec {
     // The looping convention: sample k sits at row start + k * (end - start) / F for k = 0..F-1, so sample F
     // would be the cycle end and the cycle repeats seamlessly; sample -1 is the start pose.
     double sample_row(int k) const { return cycle_start_row + k * (cycle_end_row - cycle_start_row) / frames; }
-    // Seconds between two samples.
-    double frame_time(const Clip& clip) const { return clip.frame_time * (cycle_end_row - cycle_start_row) / frames; }
+    // Seconds between two samples, to the nanosecond: far finer than any capture, and written without the float
+    // noise of the product (0.0083333 x 131 / 24 is 0.045485929, not 0.045485929166666664).
+    double frame_time(const Clip& clip) const {
+        return std::round(clip.frame_time * (cycle_end_row - cycle_start_row) / frames * 1e9) / 1e9;
+    }
 };
 
 // The spec's channels over its cycle, resampled to F frames by linear interpolation between rows; the start pose

@@ -6,6 +6,9 @@
 #include <limits>
 #include <sstream>
 
+#include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+
 #include "motion/kinematics.hpp"
 
 namespace pe::report {
@@ -30,6 +33,38 @@ double tick_step(double span, int count) {
         if (m * power >= raw) return m * power;
     }
     return 10.0 * power;
+}
+
+// A pose seen from the side: (forward, up) of every joint, forward measured from the hips so that the gait,
+// not the distance walked, is what the picture shows.
+std::vector<glm::vec2> side_view(const motion::Clip& clip, std::uint32_t frame, const View& view) {
+    const std::vector<glm::vec3> joints = motion::joint_positions(clip, frame);
+    std::vector<glm::vec2> points;
+    for (const glm::vec3& joint : joints) points.emplace_back(glm::dot(joint - joints[0], view.forward), glm::dot(joint, view.up));
+    return points;
+}
+
+// The height range and the largest forward reach of a set of poses: what a cell must hold.
+struct Extent {
+    float low = std::numeric_limits<float>::max(), high = std::numeric_limits<float>::lowest(), reach = 0;
+    void add(const std::vector<glm::vec2>& pose) {
+        for (const glm::vec2& p : pose) {
+            low = std::min(low, p.y);
+            high = std::max(high, p.y);
+            reach = std::max(reach, std::abs(p.x));
+        }
+    }
+    double scale(double cell) const { return 0.85 * cell / std::max(double(high - low), 2.0 * reach); }
+};
+
+// The bones of one pose, `cx` the hips' x and `ground` the lowest height's y.
+void draw_bones(std::ostream& svg, const motion::Clip& clip, const std::vector<glm::vec2>& pose, double cx, double ground,
+                const Extent& extent, double scale) {
+    for (std::size_t j = 1; j < pose.size(); ++j) {
+        const glm::vec2 a = pose[std::size_t(clip.joints[j].parent)], b = pose[j];
+        svg << "<line x1=\"" << cx + scale * a.x << "\" y1=\"" << ground - scale * (a.y - extent.low) << "\" x2=\""
+            << cx + scale * b.x << "\" y2=\"" << ground - scale * (b.y - extent.low) << "\"/>";
+    }
 }
 
 }  // namespace
@@ -96,25 +131,16 @@ std::string line_chart_svg(const std::string& title, const std::string& x_label,
 }
 
 std::string filmstrip_svg(const std::string& title, const std::vector<FilmstripRow>& rows,
-                          const std::vector<std::uint32_t>& frames) {
-    // Every pose relative to its hips; the scale fits the tallest reference pose into a cell.
-    std::vector<std::vector<std::vector<glm::vec3>>> poses(rows.size());
-    float low = std::numeric_limits<float>::max(), high = std::numeric_limits<float>::lowest(), reach = 0;
-    for (std::size_t r = 0; r < rows.size(); ++r) {
+                          const std::vector<std::uint32_t>& frames, const View& view) {
+    std::vector<std::vector<std::vector<glm::vec2>>> poses(rows.size());
+    Extent extent;
+    for (std::size_t r = 0; r < rows.size(); ++r)
         for (std::uint32_t frame : frames) {
-            std::vector<glm::vec3> joints = motion::joint_positions(*rows[r].clip, frame);
-            const glm::vec3 hips = joints[0];
-            for (glm::vec3& j : joints) {
-                j -= glm::vec3(hips.x, 0, hips.z);
-                low = std::min(low, j.y);
-                high = std::max(high, j.y);
-                reach = std::max(reach, std::abs(j.z));
-            }
-            poses[r].push_back(std::move(joints));
+            poses[r].push_back(side_view(*rows[r].clip, frame, view));
+            extent.add(poses[r].back());
         }
-    }
     const double cell = 130, label = 110, top = 40;
-    const double scale = 0.85 * cell / std::max(double(high - low), 2.0 * reach);
+    const double scale = extent.scale(cell);
     const double width = label + cell * double(frames.size()), height = top + cell * double(rows.size()) + 20;
 
     std::ostringstream svg;
@@ -130,16 +156,46 @@ std::string filmstrip_svg(const std::string& title, const std::vector<FilmstripR
         const double y0 = top + cell * double(r);
         svg << "<text x=\"8\" y=\"" << y0 + cell / 2 << "\">" << escape(rows[r].label) << "</text>\n";
         for (std::size_t c = 0; c < frames.size(); ++c) {
-            const double cx = label + cell * (double(c) + 0.5);
-            const double ground = y0 + cell - 8;
             svg << "<g stroke=\"" << rows[r].color << "\" stroke-width=\"2\" stroke-linecap=\"round\">";
-            const auto& joints = poses[r][c];
-            for (std::size_t j = 1; j < joints.size(); ++j) {
-                const int parent = rows[r].clip->joints[j].parent;
-                const glm::vec3 a = joints[std::size_t(parent)], b = joints[j];
-                svg << "<line x1=\"" << cx + scale * a.z << "\" y1=\"" << ground - scale * (a.y - low) << "\" x2=\""
-                    << cx + scale * b.z << "\" y2=\"" << ground - scale * (b.y - low) << "\"/>";
-            }
+            draw_bones(svg, *rows[r].clip, poses[r][c], label + cell * (double(c) + 0.5), y0 + cell - 8, extent, scale);
+            svg << "</g>\n";
+        }
+    }
+    svg << "</svg>\n";
+    return svg.str();
+}
+
+std::string animated_svg(const std::string& title, const std::vector<FilmstripRow>& clips, const View& view) {
+    Extent extent;
+    std::vector<std::vector<std::vector<glm::vec2>>> poses(clips.size());
+    for (std::size_t c = 0; c < clips.size(); ++c)
+        for (std::uint32_t frame = 0; frame < clips[c].clip->frame_count; ++frame) {
+            poses[c].push_back(side_view(*clips[c].clip, frame, view));
+            extent.add(poses[c].back());
+        }
+    const double cell = 240, top = 40;
+    const double scale = extent.scale(cell);
+    const double width = cell * double(clips.size()), height = top + cell + 24;
+    std::ostringstream svg;
+    svg << std::fixed << std::setprecision(2);
+    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+        << "\" font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+    svg << "<text x=\"" << width / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << escape(title) << "</text>\n";
+    for (std::size_t c = 0; c < clips.size(); ++c) {
+        const motion::Clip& clip = *clips[c].clip;
+        const double cx = cell * (double(c) + 0.5);
+        const std::size_t frames = poses[c].size();
+        svg << "<text x=\"" << cx << "\" y=\"" << height - 8 << "\" text-anchor=\"middle\">" << escape(clips[c].label) << "</text>\n";
+        // Frame k is visible from k/F to (k+1)/F of a loop lasting F frame times.
+        for (std::size_t k = 0; k < frames; ++k) {
+            const double from = double(k) / double(frames), to = double(k + 1) / double(frames);
+            svg << "<g stroke=\"" << clips[c].color << "\" stroke-width=\"2.5\" stroke-linecap=\"round\" visibility=\""
+                << (k == 0 ? "visible" : "hidden") << "\"><animate attributeName=\"visibility\" calcMode=\"discrete\" "
+                << "repeatCount=\"indefinite\" dur=\"" << std::setprecision(4) << double(frames) * clip.frame_time << "s\" "
+                << (k == 0 ? "values=\"visible;hidden\" keyTimes=\"0;" + std::to_string(to) + "\""
+                           : "values=\"hidden;visible;hidden\" keyTimes=\"0;" + std::to_string(from) + ";" + std::to_string(to) + "\"")
+                << std::setprecision(2) << "/>";
+            draw_bones(svg, clip, poses[c][k], cx, top + cell - 8, extent, scale);
             svg << "</g>\n";
         }
     }

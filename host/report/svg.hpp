@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
 #include "motion/bvh.hpp"
 
 namespace pe::report {
@@ -23,9 +25,19 @@ struct FilmstripRow {
     const motion::Clip* clip;   // every row's clip has the same skeleton and frame count
 };
 
+// The side view: the file's up and walking direction (unit vectors; a CMU file's are +Y and +Z).
+struct View {
+    glm::vec3 up{0, 1, 0};
+    glm::vec3 forward{0, 0, 1};
+};
+
 // One column per frame in `frames`, one row per clip, seen from the side (forward to the right, up), each
 // skeleton centred on its hips so that the gait, not the distance walked, is what the picture shows.
 std::string filmstrip_svg(const std::string& title, const std::vector<FilmstripRow>& rows,
-                          const std::vector<std::uint32_t>& frames);
+                          const std::vector<std::uint32_t>& frames, const View& view = {});
+
+// The clips side by side, seen as in the filmstrip, each playing all its frames in a loop at its frame time
+// (SMIL animation: any browser plays it, no script).
+std::string animated_svg(const std::string& title, const std::vector<FilmstripRow>& clips, const View& view = {});
 
 }  // namespace pe::report
