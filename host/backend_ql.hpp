@@ -4,6 +4,7 @@
 #pragma once
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 namespace pe {
@@ -18,15 +19,24 @@ struct QlProblem {
 };
 
 // How each learner learns: `iterations` of `steps` episodes, epsilon linear from epsilon_first (iteration 0)
-// to epsilon_last (the last one), Watkins Q(lambda) updates with alpha, gamma, lambda.
+// to epsilon_last (the last one), Watkins Q(lambda) updates with alpha, gamma, lambda, traces below trace_cut
+// dropped (0: none; kernels/ql.h: ql_trace_reach).
+// One call learns iterations [first_iteration, end_iteration) of them, from start_q_tables (laid out as
+// QlLearned::q_tables) or, when that is empty, from Q = 0; learner_errors then holds those iterations only. So a
+// run learned in several calls, each continuing the last one's tables, equals the run learned in one.
 struct QlSchedule {
     std::uint32_t characters = 1;
     std::uint32_t iterations = 1;
     std::uint32_t steps = 1;
     float alpha = 0.1f, gamma = 0.9f, lambda = 0.9f;
     float epsilon_first = 0.1f, epsilon_last = 0.0f;
+    float trace_cut = 0.0f;
     std::uint64_t seed = 1;
     bool keep_q_tables = false;
+    std::uint32_t first_iteration = 0, end_iteration = 1;
+    std::span<const float> start_q_tables;
+
+    std::uint32_t learned_iterations() const { return end_iteration - first_iteration; }
 };
 
 struct QlLearned {

@@ -75,6 +75,19 @@ KERNEL_FN uint ql_epsilon_greedy(uint greedy, uvec2 words, float epsilon, uint a
     return philox_unit_float(words.x) < epsilon ? mul_hi(words.y, actions) : greedy;
 }
 
+// How many frames an update's trace walk reaches back at most: the first k whose trace (gamma*lambda)^k,
+// multiplied up as the walk multiplies it, is below `cut`, at most `frames`. A cut of 0 never cuts (every trace is
+// walked, as Watkins' Q(lambda) states it); a cut c bounds an episode's walks to F x log(c)/log(gamma*lambda) steps.
+KERNEL_FN uint ql_trace_reach(float decay, float cut, uint frames) {
+    uint reach = 0u;
+    float trace = 1.0f;
+    while (reach < frames && trace >= cut) {
+        trace *= decay;
+        ++reach;
+    }
+    return reach;
+}
+
 KERNEL_FN float ql_reward(float learned, float original) {
     return -abs(learned - original);
 }
@@ -96,9 +109,11 @@ KERNEL_FN uint ql_greedy_action(QL_LEARNER_PARAM uint frame) {
 // One episode of Watkins Q(lambda) (Sutton & Barto, 1998, Figure 7.14), updating the learner's Q table.
 // The next action is chosen before the update; it is exploratory when its Q value is below the maximum (a random
 // draw that ties the greedy value is greedy), and then the traces are cut: the update of this step still uses
-// the old traces, later updates reach back no further than the next frame.
+// the old traces, later updates reach back no further than the next frame. An update also reaches back at most
+// `trace_reach` frames (ql_trace_reach): without a cut and without exploration the traces reach frame 0, and an
+// episode's walks take F(F+1)/2 steps.
 KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint transform, float epsilon, float alpha,
-                float gamma, float lambda) {
+                float gamma, float lambda, uint trace_reach) {
     float decay = gamma * lambda;
     uvec4 block = ql_random_block(key, episode, 0u, character, transform, QL_FRAMES);
     uint action = ql_epsilon_greedy(ql_greedy_action(QL_LEARNER_ARG 0u), ql_decision_words(block, 0u), epsilon,
@@ -123,7 +138,8 @@ KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint charact
         // Frames after f are untouched here, so `best` above stays the maximum the next step sees.
         float step = alpha * (target - QL_Q(f, action));
         float trace = 1.0f;
-        for (uint k = next; k > trace_first; --k) {
+        uint oldest = next > trace_reach ? max(trace_first, next - trace_reach) : trace_first;
+        for (uint k = next; k > oldest; --k) {
             uint s = k - 1u;
             QL_PRECISE float updated = QL_Q(s, QL_PATH(s)) + step * trace;
             QL_Q(s, QL_PATH(s)) = updated;

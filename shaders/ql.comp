@@ -2,7 +2,7 @@
 // A slice of a Q-learning run for one chunk of characters: `episodes` episodes of every learner (a character's
 // QL node for one transformation), one invocation per learner, a workgroup per LANES characters of the same
 // transformation so that every lane scans the same number of actions. A run is one submit of such slices,
-// iteration after iteration (host/ql/learn_vulkan.cpp says why it is sliced at all). The Q tables live in device
+// iteration after iteration (host/backends/vulkan_ql.cpp says why it is sliced at all). The Q tables live in device
 // memory between slices, lane-interleaved so that a workgroup's scans of one frame's actions read consecutive
 // addresses; lanes share nothing, so no barriers.
 #extension GL_GOOGLE_include_directive : require
@@ -12,7 +12,7 @@ layout(constant_id = 1) const uint FRAMES = 25u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint MAX_ACTIONS = 40u;
 
-const uint ZERO_TABLES = 1u;     // the first slice of a run starts from Q = 0
+const uint ZERO_TABLES = 1u;     // the first slice of a run that is given no tables starts from Q = 0
 const uint ROLL_OUT = 2u;        // the last slice of an iteration records the greedy policy and its error
 
 // Problem: start[TRANSFORMS], then original[FRAMES][TRANSFORMS], then action_value[TRANSFORMS][MAX_ACTIONS].
@@ -36,6 +36,8 @@ layout(push_constant) uniform Push {
     float lambda;
     float epsilon;          // of this iteration (kernels/ql.h: ql_epsilon, on the host)
     uint flags;
+    uint trace_reach;       // kernels/ql.h: ql_trace_reach
+    uint first_iteration;   // of this run's call: errors hold its iterations only
 } push;
 
 uint table_base;
@@ -72,10 +74,11 @@ void main() {
     uvec2 key = uvec2(push.key_low, push.key_high);
     for (uint e = 0u; e < push.episodes; ++e) {
         ql_episode(key, push.iteration * push.steps + push.first_step + e, push.first_character + character, transform,
-                   push.epsilon, push.alpha, push.gamma, push.lambda);
+                   push.epsilon, push.alpha, push.gamma, push.lambda, push.trace_reach);
     }
     if ((push.flags & ROLL_OUT) != 0u) {
-        errors[(push.iteration * TRANSFORMS + transform) * push.characters + character] = ql_greedy_rollout();
+        uint row = (push.iteration - push.first_iteration) * TRANSFORMS + transform;
+        errors[row * push.characters + character] = ql_greedy_rollout();
         uint learner = character * TRANSFORMS + transform;
         for (uint f = 0u; f < FRAMES; ++f) policies[learner * FRAMES + f] = path[f];
     }

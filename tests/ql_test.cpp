@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -73,6 +74,7 @@ TEST(Ql, HandComputedTwoStateToy) {
 // Watkins Q(lambda) with a full eligibility table, written as the textbook states it (Sutton & Barto, Fig. 7.14),
 // drawing the same random decisions as the kernel: E(s,a) += 1; Q += alpha*delta*E for every pair; then
 // E *= gamma*lambda if the next action is greedy, else E = 0. `cut_traces` false gives naive Q(lambda).
+// Config::trace_cut drops every E below it.
 std::vector<float> full_table_watkins(const pe::motion::Reference& reference, const Config& config,
                                       std::uint32_t transform, bool cut_traces) {
     const std::vector<float> values = pe::ql::action_values_for(reference, config)[transform];
@@ -111,6 +113,7 @@ std::vector<float> full_table_watkins(const pe::motion::Reference& reference, co
                 for (std::size_t k = 0; k < q.size(); ++k) {
                     q[k] += step_size * e[k];
                     e[k] = greedy_next || !cut_traces ? e[k] * (config.gamma * config.lambda) : 0.0f;
+                    if (e[k] < config.trace_cut) e[k] = 0.0f;
                 }
                 a = next_a;
             }
@@ -146,6 +149,65 @@ TEST(Ql, TracesAreCutAfterExploratoryActions) {
         SCOPED_TRACE(t);
         EXPECT_EQ(kernel_table(result, 0, t), full_table_watkins(walk, config, t, true));
         EXPECT_NE(kernel_table(result, 0, t), full_table_watkins(walk, config, t, false));
+    }
+}
+
+// Without exploration the traces reach back to frame 0 (F^2/2 steps an episode); a cut of 0.05 at
+// gamma*lambda = 0.81 stops them after 15 frames. The kernel must equal the full table with the same cut, on
+// both backends, and differ from the uncut run.
+TEST(Ql, TraceCutEqualsTheFullTableWithTheCut) {
+    const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
+    Config config;
+    config.iterations = 2;
+    config.steps = 5;
+    config.epsilon_first = 0.0f;
+    config.keep_q_tables = true;
+    config.trace_cut = 0.05f;
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const Result result = pe::ql::run(*backend, walk, config);
+        for (std::uint32_t t : {0u, 2u}) {
+            SCOPED_TRACE(t);
+            const std::vector<float> cut = full_table_watkins(walk, config, t, true);
+            EXPECT_EQ(kernel_table(result, 0, t), cut);
+            Config uncut = config;
+            uncut.trace_cut = 0.0f;
+            EXPECT_NE(full_table_watkins(walk, uncut, t, true), cut);
+        }
+    }
+}
+
+// The walk's length: the first k with (gamma*lambda)^k below the cut; every frame without a cut.
+TEST(Ql, TraceReachIsTheFirstPowerBelowTheCut) {
+    EXPECT_EQ(pe::kernel::ql_trace_reach(0.81f, 0.05f, 25), 15u);    // 0.81^14 = 0.052, 0.81^15 = 0.042
+    EXPECT_EQ(pe::kernel::ql_trace_reach(0.81f, 1e-4f, 2000), 44u);  // 0.81^43 = 1.15e-4, 0.81^44 = 9.3e-5
+    EXPECT_EQ(pe::kernel::ql_trace_reach(0.81f, 0.0f, 2000), 2000u);
+    EXPECT_EQ(pe::kernel::ql_trace_reach(0.81f, 1.0f, 25), 1u);      // only the frame just updated
+    EXPECT_EQ(pe::kernel::ql_trace_reach(0.0f, 0.01f, 25), 1u);      // lambda 0: one-step Q-learning
+}
+
+// --trace-cut 0 (the default) is the kernel as it was before the cut existed: the FNV-1a 64 hash of every Q
+// value (as q_tables.csv lists them) that popengine at commit 335880a wrote for
+// `popengine ql --backend cpu --synthetic --characters 5 --iterations 4 --steps 7 --epsilon-first 0.3 --q-tables`.
+TEST(Ql, NoTraceCutReproducesTheEarlierKernel) {
+    Config config;
+    config.characters = 5;
+    config.iterations = 4;
+    config.steps = 7;
+    config.epsilon_first = 0.3f;
+    config.keep_q_tables = true;
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const Result result = pe::ql::run(*backend, pe::ql::synthetic_walk(25), config);
+        std::uint64_t hash = 14695981039346656037ull;
+        for (std::uint32_t c = 0; c < result.characters; ++c)
+            for (std::uint32_t t = 0; t < result.transforms; ++t)
+                for (float q : kernel_table(result, c, t))
+                    for (int byte = 0; byte < 4; ++byte) {
+                        hash ^= (std::bit_cast<std::uint32_t>(q) >> (8 * byte)) & 0xffu;
+                        hash *= 1099511628211ull;
+                    }
+        EXPECT_EQ(hash, 0xa678fbc8c616d709ull);
     }
 }
 

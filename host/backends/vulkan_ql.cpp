@@ -29,6 +29,7 @@ struct Push {
     std::uint32_t iteration, steps, first_step, episodes;
     float alpha, gamma, lambda, epsilon;
     std::uint32_t flags;
+    std::uint32_t trace_reach, first_iteration;
 };
 const std::uint32_t kZeroTables = 1, kRollOut = 2;
 
@@ -43,6 +44,7 @@ struct Plan {
     std::uint32_t lanes = 0;
     std::uint32_t chunk_characters = 0;
     std::uint32_t episodes_per_slice = 0;
+    std::uint32_t trace_reach = 0;
 };
 
 std::uint64_t workgroups(const QlProblem& problem, std::uint64_t characters, std::uint32_t lanes) {
@@ -52,17 +54,19 @@ std::uint64_t table_bytes(const QlProblem& problem, std::uint64_t characters, st
     return workgroups(problem, characters, lanes) * lanes * problem.frames * problem.max_actions * 4;
 }
 std::uint64_t error_bytes(const QlProblem& problem, const QlSchedule& schedule, std::uint64_t characters) {
-    return characters * schedule.iterations * problem.transforms * 4;
+    return characters * schedule.learned_iterations() * problem.transforms * 4;
 }
 std::uint64_t policy_bytes(const QlProblem& problem, std::uint64_t characters) {
     return characters * problem.transforms * problem.frames * 4;
 }
 
 // Upper bounds of the loop iterations of shaders/ql.comp and kernels/ql.h, per invocation.
-std::uint32_t episodes_per_slice(const QlProblem& problem, const QlSchedule& schedule) {
+std::uint32_t episodes_per_slice(const QlProblem& problem, const QlSchedule& schedule, std::uint64_t trace_reach) {
     const std::uint64_t frames = problem.frames, actions = problem.max_actions;
     const std::uint64_t scans = frames * actions;                 // a greedy action per frame
-    const std::uint64_t episode = 1 + frames + scans + frames * (frames + 1) / 2;
+    // Frame f's update walks back min(f + 1, trace_reach) frames.
+    const std::uint64_t walks = trace_reach * (trace_reach + 1) / 2 + (frames - trace_reach) * trace_reach;
+    const std::uint64_t episode = 1 + frames + scans + walks;
     const std::uint64_t fixed = (scans + frames) + (frames + scans + frames);   // zeroing; roll-out and policy
     if (fixed + episode > kLoopBudget) {
         throw ResourceError("ql: one episode of " + std::to_string(frames) + " frames x " + std::to_string(actions) +
@@ -74,7 +78,8 @@ std::uint32_t episodes_per_slice(const QlProblem& problem, const QlSchedule& sch
 
 Plan plan_for(const vk::DeviceInfo& info, const QlProblem& problem, const QlSchedule& schedule) {
     Plan plan;
-    plan.episodes_per_slice = episodes_per_slice(problem, schedule);
+    plan.trace_reach = kernel::ql_trace_reach(schedule.gamma * schedule.lambda, schedule.trace_cut, problem.frames);
+    plan.episodes_per_slice = episodes_per_slice(problem, schedule, plan.trace_reach);
     // One subgroup per workgroup: its lanes read one frame's actions of their tables as consecutive addresses.
     plan.lanes = std::clamp<std::uint32_t>(info.subgroup_size ? info.subgroup_size : 8, 1, 64);
     plan.lanes = std::min(plan.lanes, info.max_workgroup_invocations);
@@ -146,17 +151,19 @@ std::vector<Chunk> allocate_chunks(vk::Context& context, const Plan& plan, const
 // Every slice of every iteration, each over every chunk, a barrier between slices.
 void record_learning(vk::Sequence& sequence, const vk::Pipeline& pipeline, const Plan& plan, const QlProblem& problem,
                      const QlSchedule& schedule, const DeviceProblem& device, const std::vector<Chunk>& chunks) {
-    for (std::uint32_t i = 0; i < schedule.iterations; ++i) {
+    for (std::uint32_t i = schedule.first_iteration; i < schedule.end_iteration; ++i) {
         const float epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
         for (std::uint32_t first_step = 0; first_step < schedule.steps; first_step += plan.episodes_per_slice) {
             const std::uint32_t episodes = std::min(plan.episodes_per_slice, schedule.steps - first_step);
-            const std::uint32_t flags = (i == 0 && first_step == 0 ? kZeroTables : 0) |
+            const bool first_slice = i == schedule.first_iteration && first_step == 0;
+            const std::uint32_t flags = (first_slice && schedule.start_q_tables.empty() ? kZeroTables : 0) |
                                         (first_step + episodes == schedule.steps ? kRollOut : 0);
-            if (i != 0 || first_step != 0) sequence.barrier();
+            if (!first_slice) sequence.barrier();
             for (const Chunk& chunk : chunks) {
                 const Push push{std::uint32_t(schedule.seed), std::uint32_t(schedule.seed >> 32), chunk.first_character,
                                 chunk.characters, i, schedule.steps, first_step, episodes,
-                                schedule.alpha, schedule.gamma, schedule.lambda, epsilon, flags};
+                                schedule.alpha, schedule.gamma, schedule.lambda, epsilon, flags,
+                                plan.trace_reach, schedule.first_iteration};
                 const vk::BufferRange bindings[] = {{&device.floats}, {&device.counts}, {&chunk.tables},
                                                     {&chunk.errors}, {&chunk.policies}};
                 sequence.dispatch(pipeline, bindings, &push,
@@ -166,24 +173,37 @@ void record_learning(vk::Sequence& sequence, const vk::Pipeline& pipeline, const
     }
 }
 
-// A chunk's Q tables out of their lane-interleaved workgroups into [character][transform][frame][max_actions].
-void untile_q_tables(const std::vector<float>& tiled, const Chunk& chunk, const QlProblem& problem,
-                     std::uint32_t lanes, std::vector<float>& q_tables) {
+// Calls copy(tiled index, index in [character][transform][frame][max_actions]) for every Q value of a chunk's
+// lane-interleaved workgroups. Slots past a transformation's actions are neither read nor written by the shader:
+// they stay the zero padding.
+template <typename Copy>
+void for_each_q_value(const Chunk& chunk, const QlProblem& problem, std::uint32_t lanes, Copy copy) {
     const std::uint64_t frames = problem.frames, transforms = problem.transforms, actions = problem.max_actions;
     const std::uint64_t first_learner = std::uint64_t(chunk.first_character) * transforms;
     const std::uint64_t blocks = (chunk.characters + lanes - 1) / lanes;
     for (std::uint32_t c = 0; c < chunk.characters; ++c) {
         for (std::uint32_t t = 0; t < transforms; ++t) {
             const std::uint64_t group = t * blocks + c / lanes;
-            float* table = q_tables.data() + (first_learner + std::uint64_t(c) * transforms + t) * frames * actions;
-            // Slots past this transformation's actions were never written: they stay the zero padding.
+            const std::uint64_t table = (first_learner + std::uint64_t(c) * transforms + t) * frames * actions;
             for (std::uint64_t s = 0; s < frames; ++s) {
                 for (std::uint64_t a = 0; a < problem.action_counts[t]; ++a) {
                     const std::uint64_t slot = s * actions + a;
-                    table[slot] = tiled[(group * frames * actions + slot) * lanes + c % lanes];
+                    copy((group * frames * actions + slot) * lanes + c % lanes, table + slot);
                 }
             }
         }
+    }
+}
+
+// The schedule's start tables into each chunk's lane-interleaved workgroups.
+void upload_start_tables(vk::Context& context, std::vector<Chunk>& chunks, const QlProblem& problem,
+                         const QlSchedule& schedule, std::uint32_t lanes) {
+    for (Chunk& chunk : chunks) {
+        std::vector<float> tiled(chunk.tables.size() / 4, 0.0f);
+        for_each_q_value(chunk, problem, lanes, [&](std::uint64_t tile, std::uint64_t q) {
+            tiled[tile] = schedule.start_q_tables[q];
+        });
+        context.upload(chunk.tables, 0, tiled.data(), chunk.tables.size());
     }
 }
 
@@ -192,7 +212,7 @@ void read_chunk(vk::Context& context, const Chunk& chunk, const QlProblem& probl
                 std::uint32_t lanes, QlLearned& learned) {
     std::vector<float> staging(chunk.errors.size() / 4);
     context.download(chunk.errors, 0, staging.data(), chunk.errors.size());
-    for (std::uint32_t row = 0; row < schedule.iterations * problem.transforms; ++row) {
+    for (std::uint32_t row = 0; row < schedule.learned_iterations() * problem.transforms; ++row) {
         std::copy_n(staging.begin() + std::size_t(row) * chunk.characters, chunk.characters,
                     learned.learner_errors.begin() + std::size_t(row) * schedule.characters + chunk.first_character);
     }
@@ -201,7 +221,7 @@ void read_chunk(vk::Context& context, const Chunk& chunk, const QlProblem& probl
     if (!schedule.keep_q_tables) return;
     staging.resize(chunk.tables.size() / 4);
     context.download(chunk.tables, 0, staging.data(), chunk.tables.size());
-    untile_q_tables(staging, chunk, problem, lanes, learned.q_tables);
+    for_each_q_value(chunk, problem, lanes, [&](std::uint64_t tile, std::uint64_t q) { learned.q_tables[q] = staging[tile]; });
 }
 
 }  // namespace
@@ -209,7 +229,8 @@ void read_chunk(vk::Context& context, const Chunk& chunk, const QlProblem& probl
 QlLearned learn_ql_on_vulkan(vk::Context& context, const QlProblem& problem, const QlSchedule& schedule) {
     const Plan plan = plan_for(context.device_info(), problem, schedule);
     const DeviceProblem device = upload_problem(context, problem);
-    const std::vector<Chunk> chunks = allocate_chunks(context, plan, problem, schedule);
+    std::vector<Chunk> chunks = allocate_chunks(context, plan, problem, schedule);
+    if (!schedule.start_q_tables.empty()) upload_start_tables(context, chunks, problem, schedule, plan.lanes);
     const vk::Pipeline& pipeline =
         context.pipeline(kShader, {plan.lanes, problem.frames, problem.transforms, problem.max_actions});
     vk::Sequence sequence(context);
@@ -222,7 +243,7 @@ QlLearned learn_ql_on_vulkan(vk::Context& context, const QlProblem& problem, con
     if (auto ns = sequence.last_run_device_ns()) learned.device_seconds = *ns * 1e-9;
 
     const std::uint64_t learners = std::uint64_t(schedule.characters) * problem.transforms;
-    learned.learner_errors.resize(std::size_t(schedule.iterations) * learners);
+    learned.learner_errors.resize(std::size_t(schedule.learned_iterations()) * learners);
     learned.policies.resize(learners * problem.frames);
     if (schedule.keep_q_tables) learned.q_tables.assign(learners * problem.frames * problem.max_actions, 0.0f);
     for (const Chunk& chunk : chunks) read_chunk(context, chunk, problem, schedule, plan.lanes, learned);

@@ -107,9 +107,12 @@ int run_learn(int argc, char** argv) {
                  std::to_string(running) + " of " + std::to_string(populations) + " populations running");
     });
     const ga::TrialResult& ga_trial = ga_result.trials.front();
-    bar.show("QL", 0, 1, std::to_string(ql_config.characters) + " characters x " + std::to_string(reference.transforms()) + " learners");
-    const ql::Result ql_result = ql::run(*backend, reference, ql_config);
-    bar.show("QL", 1, 1, "done");
+    const std::string ql_learners =
+        std::to_string(ql_config.characters) + " characters x " + std::to_string(reference.transforms()) + " learners";
+    bar.show("QL iteration", 0, ql_config.iterations, ql_learners);
+    const ql::Result ql_result = ql::run(*backend, reference, ql_config, [&](std::uint32_t done) {
+        bar.show("QL iteration", done, ql_config.iterations, ql_learners);
+    });
     const motion::Reference ql_motion = ql_result.motion(reference, ql_result.best_character);
 
     // Learned values, curves and pictures.

@@ -1,5 +1,7 @@
 // `popengine ql`: the paper's Q-learning controller for B characters on a reference motion; writes the
 // per-iteration error curves and the best character's greedy motion as CSV.
+#include <unistd.h>
+
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -53,6 +55,38 @@ void write_q_tables(const std::string& path, const ql::Result& result) {
     });
 }
 
+// Every path is checked before any work: the results folder, the checkpoint and the checkpoint resumed from.
+void check_ql_paths(const Flags& flags, const ql::Config& config) {
+    std::vector<outputs::NamedPath> inputs = reference_inputs(flags);
+    const std::string& checkpoint = config.checkpoint_path;
+    if (!config.resume_from.empty()) {
+        if (!std::filesystem::is_regular_file(config.resume_from))
+            throw InputError("popengine ql: --resume " + config.resume_from + ": no such file");
+        // Resuming from the checkpoint being written continues it; any other checkpoint is an input to keep.
+        if (checkpoint.empty() || outputs::resolved(config.resume_from) != outputs::resolved(checkpoint))
+            inputs.push_back({"--resume", config.resume_from});
+    }
+    std::vector<outputs::OutputPath> outs;
+    if (flags.given("out")) outs.push_back({{"--out", flags.text("out")}, true});
+    if (!checkpoint.empty()) outs.push_back({{"--checkpoint", checkpoint}});
+    outputs::check_paths("ql", inputs, outs);
+    if (checkpoint.empty()) return;
+    outputs::check_output_file("ql", {"--checkpoint", checkpoint});
+    outputs::sweep_stale_temporaries(checkpoint);
+    outputs::SignalCleanup::instance().add_output_file(checkpoint);
+    outputs::SignalCleanup::instance().add_checkpoint(checkpoint, checkpoint);
+}
+
+// Each iteration on a terminal (one line, redrawn), every 10th and the last in a log.
+void show_progress(std::uint32_t done, std::uint32_t total) {
+    static const bool terminal = isatty(STDERR_FILENO) == 1;
+    if (terminal) {
+        std::cerr << "\rql: iteration " << done << "/" << total << "\033[K" << (done == total ? "\n" : "") << std::flush;
+    } else if (done == total || done % 10 == 0) {
+        std::cerr << "ql: iteration " << done << "/" << total << "\n";
+    }
+}
+
 }  // namespace
 
 int run_ql(int argc, char** argv) {
@@ -67,12 +101,16 @@ int run_ql(int argc, char** argv) {
                     {"lambda", Kind::real, "0.9", "eligibility trace decay, [0, 1]", 0, 1},
                     {"epsilon-first", Kind::real, "0.1", "exploration rate of the first iteration", 0, 1},
                     {"epsilon-last", Kind::real, "0", "exploration rate of the last iteration (linear between)", 0, 1},
+                    {"trace-cut", Kind::real, "0", "walk traces back only while (gamma*lambda)^k >= this (0: every trace)", 0, 1},
                     {"translation-actions", Kind::integer, "11", "actions of channels ending in 'position'", 2, 1e6},
                     {"rotation-actions", Kind::integer, "40", "actions of every other channel", 2, 1e6},
                     {"seed", Kind::integer, "1", "seed of the exploration's random numbers", 0, 9.2e18},
                     {"synthetic", Kind::toggle, "", "learn a synthetic walk of --frames frames instead of motion capture"},
                     {"out", Kind::text, "", "results folder for errors.csv and greedy_motion.csv (and q_tables.csv), replaced whole"},
                     {"q-tables", Kind::toggle, "", "also write every learner's final Q table to q_tables.csv"},
+                    {"checkpoint", Kind::text, "", "write the run's state to this file every --checkpoint-every iterations and at the end"},
+                    {"checkpoint-every", Kind::integer, "10", "iterations between checkpoints", 1, 1e6},
+                    {"resume", Kind::text, "", "continue the run a checkpoint holds (the same flags)"},
                 }, reference_flags(), backend_flags()));
     flags.parse(argc, argv, 2);
     if (flags.help_requested()) {
@@ -91,20 +129,23 @@ int run_ql(int argc, char** argv) {
     config.translation_actions = std::uint32_t(flags.integer("translation-actions"));
     config.rotation_actions = std::uint32_t(flags.integer("rotation-actions"));
     config.seed = std::uint64_t(flags.integer("seed"));
+    config.trace_cut = float(flags.real("trace-cut"));
     config.keep_q_tables = flags.toggle("q-tables");
+    if (flags.given("checkpoint")) config.checkpoint_path = flags.text("checkpoint");
+    config.checkpoint_every = std::uint32_t(flags.integer("checkpoint-every"));
+    if (flags.given("resume")) config.resume_from = flags.text("resume");
     config.validate();   // before the reference is read and a device is opened
 
     // The results folder is checked and staged before any work, and swapped in whole after it.
+    check_ql_paths(flags, config);
     std::optional<outputs::ResultsFolder> folder;
-    if (flags.given("out")) {
-        const outputs::NamedPath out{"--out", flags.text("out")};
-        outputs::check_paths("ql", reference_inputs(flags), {{out, true}});
-        folder.emplace("ql", out);
-    }
+    if (flags.given("out")) folder.emplace("ql", outputs::NamedPath{"--out", flags.text("out")});
     std::string source;
     const motion::Reference reference = reference_from(flags, source);
     std::unique_ptr<Backend> backend = backend_from(flags);
-    const ql::Result result = ql::run(*backend, reference, config);
+    std::cout.flush();   // the progress goes to stderr: keep the two in order on a shared terminal or pipe
+    const ql::Result result = ql::run(*backend, reference, config,
+                                      [&](std::uint32_t done) { show_progress(done, config.iterations); });
 
     std::cout << "reference " << source << ": " << reference.frames << " frames x " << reference.transforms()
               << " transformations\n"

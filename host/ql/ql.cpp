@@ -9,6 +9,7 @@
 #include <string>
 
 #include "errors.hpp"
+#include "ql/checkpoint.hpp"
 
 namespace pe::ql {
 namespace {
@@ -62,10 +63,11 @@ QlProblem problem_of(const motion::Reference& reference, const std::vector<std::
 }
 
 // The results live in host memory on both backends; a batch whose results cannot fit is refused up front.
-void check_host_memory(const Config& config, const QlProblem& problem) {
+// `tables`: the Q tables come back to the host (kept, or passed between calls).
+void check_host_memory(const Config& config, const QlProblem& problem, bool tables) {
     const std::uint64_t per_character =
         std::uint64_t(problem.transforms) *
-            (config.iterations + problem.frames + (config.keep_q_tables ? problem.frames * problem.max_actions : 0)) +
+            (config.iterations + problem.frames + (tables ? problem.frames * problem.max_actions : 0)) +
         config.iterations;
     const std::uint64_t needed = std::uint64_t(config.characters) * per_character * 4;
     const std::uint64_t physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
@@ -110,8 +112,69 @@ QlSchedule schedule_of(const Config& config) {
             .lambda = config.lambda,
             .epsilon_first = config.epsilon_first,
             .epsilon_last = config.epsilon_last,
+            .trace_cut = config.trace_cut,
             .seed = config.seed,
-            .keep_q_tables = config.keep_q_tables};
+            .keep_q_tables = config.keep_q_tables,
+            .first_iteration = 0,
+            .end_iteration = config.iterations};
+}
+
+// Where the run starts: from Q = 0, or from the checkpoint it resumes, checked against this config and reference.
+Checkpoint starting_state(const Config& config, const motion::Reference& reference, const QlProblem& problem) {
+    Checkpoint state{.fingerprint = fingerprint(config, reference),
+                     .characters = config.characters,
+                     .transforms = problem.transforms,
+                     .frames = problem.frames,
+                     .max_actions = problem.max_actions};
+    if (config.resume_from.empty()) return state;
+    Checkpoint resumed = read_checkpoint(config.resume_from);
+    if (resumed.fingerprint != state.fingerprint) {
+        throw InputError("ql: the checkpoint " + config.resume_from +
+                         " comes from another configuration or reference motion: resume with the flags of the run "
+                         "that wrote it");
+    }
+    if (resumed.characters != state.characters || resumed.transforms != state.transforms ||
+        resumed.frames != state.frames || resumed.max_actions != state.max_actions ||
+        resumed.iterations_done > config.iterations) {
+        throw InputError("ql: the checkpoint " + config.resume_from + " is inconsistent with its own configuration");
+    }
+    return resumed;
+}
+
+// The end of the backend's next call: the next checkpoint, the next iteration when progress is reported, or the
+// end of the run.
+std::uint32_t call_end(std::uint32_t done, const Config& config, bool reports_progress) {
+    std::uint64_t end = config.iterations;
+    if (!config.checkpoint_path.empty()) {
+        end = std::min<std::uint64_t>(end, (std::uint64_t(done) / config.checkpoint_every + 1) * config.checkpoint_every);
+    }
+    if (reports_progress) end = std::min<std::uint64_t>(end, done + 1);
+    return std::uint32_t(end);
+}
+
+// Learns from `state` to the end of the run, call by call, checkpointing and reporting as it goes.
+void learn(Backend& backend, const QlProblem& problem, const Config& config, const Progress& progress,
+           Checkpoint& state, Result& result) {
+    const bool segmented = !config.checkpoint_path.empty() || progress;
+    QlSchedule schedule = schedule_of(config);
+    schedule.keep_q_tables = config.keep_q_tables || segmented;
+    while (state.iterations_done < config.iterations) {
+        schedule.first_iteration = state.iterations_done;
+        schedule.end_iteration = call_end(state.iterations_done, config, bool(progress));
+        schedule.start_q_tables = state.q_tables;   // empty at the start of a new run: Q = 0
+        QlLearned learned = backend.learn_ql(problem, schedule);
+        state.learner_errors.insert(state.learner_errors.end(), learned.learner_errors.begin(), learned.learner_errors.end());
+        state.policies = std::move(learned.policies);
+        state.q_tables = std::move(learned.q_tables);
+        state.iterations_done = schedule.end_iteration;
+        result.learn_seconds += learned.learn_seconds;
+        if (learned.device_seconds) result.device_seconds = result.device_seconds.value_or(0) + *learned.device_seconds;
+        result.q_updates += std::uint64_t(config.characters) * problem.transforms * schedule.learned_iterations() *
+                            config.steps * problem.frames;
+        const bool due = state.iterations_done % config.checkpoint_every == 0 || state.iterations_done == config.iterations;
+        if (!config.checkpoint_path.empty() && due) write_checkpoint(config.checkpoint_path, state);
+        if (progress) progress(state.iterations_done);
+    }
 }
 
 }  // namespace
@@ -126,6 +189,10 @@ void Config::validate() const {
     if (!(epsilon_first >= 0.0f && epsilon_first <= 1.0f) || !(epsilon_last >= 0.0f && epsilon_last <= 1.0f)) {
         throw InputError("ql: epsilon_first and epsilon_last must be in [0, 1]");
     }
+    if (!(trace_cut >= 0.0f && trace_cut <= 1.0f)) {
+        throw InputError("ql: trace_cut must be in [0, 1], got " + std::to_string(trace_cut));
+    }
+    if (checkpoint_every == 0) throw InputError("ql: checkpoint_every must be at least 1");
     check_actions("translation actions", translation_actions);
     check_actions("rotation actions", rotation_actions);
     for (const auto& set : action_values) {
@@ -162,28 +229,26 @@ motion::Reference Result::motion(const motion::Reference& reference, std::uint32
     return learned;
 }
 
-Result run(Backend& backend, const motion::Reference& reference, const Config& config) {
+Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress) {
     config.validate();
     check_reference(reference, config);
     Result result;
     result.action_values = action_values_for(reference, config);
     const QlProblem problem = problem_of(reference, result.action_values);
-    check_host_memory(config, problem);
-    QlLearned learned = backend.learn_ql(problem, schedule_of(config));
+    check_host_memory(config, problem, config.keep_q_tables || !config.checkpoint_path.empty() || progress);
+    Checkpoint state = starting_state(config, reference, problem);
+    learn(backend, problem, config, progress, state, result);
 
-    const std::uint32_t characters = config.characters, transforms = problem.transforms;
+    const std::uint32_t characters = config.characters;
     result.characters = characters;
-    result.transforms = transforms;
+    result.transforms = problem.transforms;
     result.frames = problem.frames;
     result.iterations = config.iterations;
     result.max_actions = problem.max_actions;
-    result.greedy_actions = std::move(learned.policies);
-    result.q_tables = std::move(learned.q_tables);
-    result.learn_seconds = learned.learn_seconds;
-    result.device_seconds = learned.device_seconds;
-    result.q_updates = std::uint64_t(characters) * transforms * config.iterations * config.steps * problem.frames;
+    result.greedy_actions = std::move(state.policies);
+    if (config.keep_q_tables) result.q_tables = std::move(state.q_tables);
 
-    record_errors(learned.learner_errors, problem.frames, result);
+    record_errors(state.learner_errors, problem.frames, result);
     for (std::uint32_t c = 1; c < characters; ++c) {
         if (result.final_error(c) < result.final_error(result.best_character)) result.best_character = c;
     }

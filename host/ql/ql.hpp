@@ -15,7 +15,9 @@
 // - Exploration: epsilon-greedy, epsilon linear from epsilon_first (iteration 0) to epsilon_last (the last one).
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "backend.hpp"
@@ -32,12 +34,20 @@ struct Config {
     float lambda = 0.9f;                   // trace decay, [0, 1]
     float epsilon_first = 0.1f;            // exploration rate of the first iteration, [0, 1]
     float epsilon_last = 0.0f;             // and of the last
+    // [0, 1]: an update walks the traces back only while (gamma*lambda)^k >= trace_cut, bounding an episode's work
+    // to F x log(trace_cut)/log(gamma*lambda) trace steps instead of F^2/2; 0 (the default) walks every trace.
+    float trace_cut = 0.0f;
     std::uint32_t translation_actions = 11;   // channels whose names end in "position"
     std::uint32_t rotation_actions = 40;      // every other channel
     // Per transformation, explicit action values replacing the evenly spaced default; empty: the default.
     std::vector<std::vector<float>> action_values;
     std::uint64_t seed = 1;
     bool keep_q_tables = false;            // copy every learner's final Q table into the Result
+    // The run's state is written to checkpoint_path (empty: never) after every checkpoint_every-th iteration and
+    // after the last; resume_from (empty: a new run) continues the run its checkpoint holds, with the same config.
+    std::string checkpoint_path;
+    std::uint32_t checkpoint_every = 10;
+    std::string resume_from;
 
     // Throws InputError for a parameter outside its range (fewer than 2 actions, B = 0, ...).
     void validate() const;
@@ -53,8 +63,8 @@ struct Result {
     std::uint32_t best_character = 0;                  // the lowest error after the last iteration, first on ties
     std::uint32_t max_actions = 0;
     std::vector<float> q_tables;   // Config::keep_q_tables: [character][transform][frame][max_actions], zero-padded
-    std::uint64_t q_updates = 0;   // B x T x iterations x steps x F
-    double learn_seconds = 0;      // the learning itself: the dispatch with its submit, or the threaded loop
+    std::uint64_t q_updates = 0;   // B x T x iterations x steps x F, of the iterations this run learned (not resumed)
+    double learn_seconds = 0;      // the learning itself: the dispatches with their submits, or the threaded loops
     std::optional<double> device_seconds;   // Vulkan: the device's own time, where it has timestamps
 
     // The greedy policy's motion of one character, shaped like the reference.
@@ -65,9 +75,14 @@ struct Result {
 // The action values each transformation learns with: Config::action_values, or the evenly spaced default.
 std::vector<std::vector<float>> action_values_for(const motion::Reference& reference, const Config& config);
 
-// Learns the reference with B characters. Throws InputError for a bad config or reference, ResourceError when the
-// batch does not fit the backend's memory, both before any work.
-Result run(Backend& backend, const motion::Reference& reference, const Config& config);
+// Called after each iteration with the number of iterations done (of Config::iterations).
+using Progress = std::function<void(std::uint32_t iterations_done)>;
+
+// Learns the reference with B characters. Throws InputError for a bad config, reference or checkpoint,
+// ResourceError when the batch does not fit the backend's memory, all before any work. With a progress callback
+// (or checkpoints) the backend learns an iteration (or the iterations up to the next checkpoint) per call, its
+// Q tables passed from each call to the next: the same results as one call.
+Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress = {});
 
 // A walking-like stand-in reference: F frames of waist z and y translation (cm) and the x-rotations of both hips
 // and knees (degrees), until the CLI reads motion capture.
