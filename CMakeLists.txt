@@ -74,7 +74,28 @@ configure_file(${BUNDLED_WALK_SOURCE}.in ${BUNDLED_WALK_SOURCE} COPYONLY)
 file(GLOB POPENGINE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/.*")
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/mpi/.*")   # optional: the MPI block below
+list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/backends/cpu_ga_lanes.cpp")   # the block below
 add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES} ${BUNDLED_WALK_SOURCE})
+
+# The CPU backend's lane kernels, once per instruction set; host/backends/cpu_ga_dispatch.cpp picks one at run
+# time. The -mno- flags undo -march=native, so that each build holds only its own instructions.
+set(POPENGINE_LANE_ISAS
+    "avx512|AVX-512|-mavx512f -mavx512bw -mavx512dq -mavx512vl -Wno-psabi"
+    "avx2|AVX2|-mavx2 -mno-avx512f -Wno-psabi"
+    "generic|x86-64|-mno-avx2 -mno-avx -mno-avx512f -Wno-psabi")
+foreach(isa ${POPENGINE_LANE_ISAS})
+  string(REPLACE "|" ";" isa "${isa}")
+  list(GET isa 0 isa_namespace)
+  list(GET isa 1 isa_name)
+  list(GET isa 2 isa_flags)
+  separate_arguments(isa_flags)
+  add_library(popengine_lanes_${isa_namespace} OBJECT ${CMAKE_SOURCE_DIR}/host/backends/cpu_ga_lanes.cpp)
+  target_include_directories(popengine_lanes_${isa_namespace} PRIVATE ${CMAKE_SOURCE_DIR}/host)
+  target_compile_options(popengine_lanes_${isa_namespace} PRIVATE ${POPENGINE_CXX_FLAGS} ${isa_flags})
+  target_compile_definitions(popengine_lanes_${isa_namespace} PRIVATE POPENGINE_LANE_ISA=${isa_namespace}
+                             POPENGINE_LANE_ISA_NAME="${isa_name}")
+  target_sources(popengine_lib PRIVATE $<TARGET_OBJECTS:popengine_lanes_${isa_namespace}>)
+endforeach()
 set_target_properties(popengine_lib PROPERTIES OUTPUT_NAME popengine)
 target_include_directories(popengine_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${SPIRV_DIR})
 target_compile_definitions(popengine_lib PUBLIC VK_NO_PROTOTYPES GLM_FORCE_XYZW_ONLY)

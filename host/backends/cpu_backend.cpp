@@ -120,7 +120,7 @@ public:
     }
     std::string device_description() const override {
         std::ostringstream out;
-        out << "CPU, " << pool_.size() << " threads";
+        out << "CPU, " << pool_.size() << " threads, " << cpu_lanes::kernels().instruction_set << " lanes";
         return out.str();
     }
 
@@ -160,7 +160,7 @@ public:
         pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
             for (std::uint64_t i = begin; i < end; ++i) {
                 const LaneGroup& group = groups[i];
-                cpu_lanes::chromosome_costs(view_of(cpu, group.population), group.first, group.count,
+                cpu_lanes::kernels().chromosome_costs(view_of(cpu, group.population), group.first, group.count,
                                             cpu.costs.data() + batch.layout().slot(group.population, group.first));
             }
         });
@@ -204,9 +204,9 @@ public:
                 const BredPair* first = pairs.data() + group.first;
                 if (i + 1 < end) {
                     const LaneGroup& next = groups[i + 1];
-                    cpu_lanes::prefetch_rows(view_of(cpu, next.population), pairs.data() + next.first, next.count);
+                    cpu_lanes::kernels().prefetch_rows(view_of(cpu, next.population), pairs.data() + next.first, next.count);
                 }
-                cpu_lanes::breed_pairs(view_of(cpu, group.population), draws_of(cpu, group.population, generation),
+                cpu_lanes::kernels().breed_pairs(view_of(cpu, group.population), draws_of(cpu, group.population, generation),
                                        first, group.count, pair_costs);
                 for (std::uint32_t k = 0; k < group.count; ++k) {
                     const TileLayout& layout = batch.layout();
@@ -286,7 +286,7 @@ private:
                     candidates[k] = candidate_of(group.population, group.first + k);
                     slots[k] = group.first + k;
                 }
-                cpu_lanes::initial_candidates(view_of(batch, group.population), draws_of(batch, group.population, 0),
+                cpu_lanes::kernels().initial_candidates(view_of(batch, group.population), draws_of(batch, group.population, 0),
                                               candidates, slots, group.count, write,
                                               batch.costs.data() + batch.layout().slot(group.population, group.first));
             }

@@ -1,5 +1,6 @@
 // kernels/ga_ops.h over GCC vector types: lane_float is 16 floats, so every kernel function runs 16 lanes per
 // call. The source is the shaders' own; only the lane vocabulary (kernels/lanes.h) and the accessors differ.
+// Compiled once per instruction set, named by POPENGINE_LANE_ISA (CMakeLists.txt).
 #include "backends/cpu_ga_lanes.hpp"
 
 #include <cmath>
@@ -12,7 +13,7 @@
 #include <immintrin.h>
 #endif
 
-namespace pe::cpu_lanes {
+namespace pe::cpu_lanes::POPENGINE_LANE_ISA {
 namespace {
 
 #define KERNEL_LANES 1
@@ -316,4 +317,6 @@ void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint
     for (std::uint32_t l = 0; l < count; ++l) costs[l] = cost[l];
 }
 
-}  // namespace pe::cpu_lanes
+extern const LaneKernels kernels{POPENGINE_LANE_ISA_NAME, breed_pairs, prefetch_rows, initial_candidates, chromosome_costs};
+
+}  // namespace pe::cpu_lanes::POPENGINE_LANE_ISA

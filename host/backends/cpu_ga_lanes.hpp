@@ -30,16 +30,28 @@ struct PopulationDraws {
     std::uint32_t generation;
 };
 
-// Breeds `count` <= kCpuLanes pairs of the population; costs[2i] and costs[2i + 1] are pair i's children's.
-void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const BredPair* pairs, std::uint32_t count,
-                 float* costs);
-// Asks the caches for the rows of `count` pairs to be bred next, parents to read and children to write: a
-// group's 64 random rows would otherwise each cost a memory latency at every cache line.
-void prefetch_rows(const PopulationView& view, const BredPair* pairs, std::uint32_t count);
-// Generates and costs `count` <= kCpuLanes initial candidates, storing candidate i's genes in slots[i] if `store`.
-void initial_candidates(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
-                        const std::uint32_t* slots, std::uint32_t count, bool store, float* costs);
-// The costs of `count` <= kCpuLanes consecutive chromosomes from `first`.
-void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs);
+// The lane kernels of one instruction set. The lane build is compiled once per set (CMakeLists.txt:
+// POPENGINE_LANE_ISA), and kernels() picks the widest the running CPU has, so one binary runs on either.
+struct LaneKernels {
+    const char* instruction_set;
+    // Breeds `count` <= kCpuLanes pairs of the population; costs[2i] and costs[2i + 1] are pair i's children's.
+    void (*breed_pairs)(const PopulationView& view, const PopulationDraws& draws, const BredPair* pairs,
+                        std::uint32_t count, float* costs);
+    // Asks the caches for the rows of `count` pairs to be bred next, parents to read and children to write: a
+    // group's 64 random rows would otherwise each cost a memory latency at every cache line.
+    void (*prefetch_rows)(const PopulationView& view, const BredPair* pairs, std::uint32_t count);
+    // Generates and costs `count` <= kCpuLanes initial candidates, storing candidate i's genes in slots[i] if `store`.
+    void (*initial_candidates)(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
+                               const std::uint32_t* slots, std::uint32_t count, bool store, float* costs);
+    // The costs of `count` <= kCpuLanes consecutive chromosomes from `first`.
+    void (*chromosome_costs)(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs);
+};
+
+namespace avx512 { extern const LaneKernels kernels; }
+namespace avx2 { extern const LaneKernels kernels; }
+namespace generic { extern const LaneKernels kernels; }
+
+// AVX-512 (F, BW, DQ, VL) where the CPU has it, else AVX2, else the x86-64 baseline.
+const LaneKernels& kernels();
 
 }  // namespace pe::cpu_lanes

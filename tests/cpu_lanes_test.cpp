@@ -1,0 +1,70 @@
+// The CPU backend's lane kernels are built once per instruction set (host/backends/cpu_ga_lanes.hpp); every build
+// this machine can run must give the same children and costs, bit for bit, as the one the backend picks, which the
+// conformance table holds to the Vulkan backend.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include "backends/cpu_ga_lanes.hpp"
+
+namespace {
+
+using pe::cpu_lanes::LaneKernels;
+
+struct Family {
+    std::vector<float> genes;
+    std::vector<float> costs;
+};
+
+// 40 chromosomes of 150 genes; 14 pairs (two groups, the second partial), one pair writing only its second child.
+Family breed_with(const LaneKernels& kernels, std::uint32_t mating, float blend_rate) {
+    const std::uint32_t chromosomes = 64, genes = 150, transforms = 6;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> value(-3.0f, 3.0f);
+    Family family;
+    family.genes.resize(std::size_t(chromosomes) * genes);
+    for (float& g : family.genes) g = value(rng);
+    std::vector<float> row(transforms + genes);
+    for (float& r : row) r = 10.0f * value(rng);
+    const std::vector<std::uint32_t> thresholds = pe::mutation_skip_table(0.1, genes);
+    const pe::cpu_lanes::PopulationView view{family.genes.data(), row.data(), thresholds.data(), genes, transforms, 0};
+    const pe::cpu_lanes::PopulationDraws draws{mating, blend_rate, 3.0f, 5, pe::mutation_skip_scale(thresholds[0]), 99, 4};
+    std::vector<pe::BredPair> pairs;
+    for (std::uint32_t k = 0; k < 20; ++k) pairs.push_back({0, 24 + 2 * k, 25 + 2 * k, k % 24, (7 * k + 3) % 24, k, k != 3, true});
+    family.costs.resize(2 * pairs.size());
+    for (std::uint32_t first = 0; first < pairs.size(); first += pe::cpu_lanes::kCpuLanes) {
+        const auto count = std::min<std::uint32_t>(pe::cpu_lanes::kCpuLanes, std::uint32_t(pairs.size()) - first);
+        kernels.breed_pairs(view, draws, pairs.data() + first, count, family.costs.data() + 2 * first);
+    }
+    return family;
+}
+
+std::vector<const LaneKernels*> runnable_builds() {
+    std::vector<const LaneKernels*> builds{&pe::cpu_lanes::generic::kernels};
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2")) builds.push_back(&pe::cpu_lanes::avx2::kernels);
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("avx512vl")) {
+        builds.push_back(&pe::cpu_lanes::avx512::kernels);
+    }
+    return builds;
+}
+
+TEST(CpuLanes, EveryInstructionSetBuildBreedsAlike) {
+    for (const auto& [mating, blend_rate] : {std::pair{0u, -1.0f}, {1u, -1.0f}, {2u, 0.25f}, {2u, -1.0f}}) {
+        const Family expected = breed_with(pe::cpu_lanes::kernels(), mating, blend_rate);
+        for (const LaneKernels* build : runnable_builds()) {
+            SCOPED_TRACE(testing::Message() << build->instruction_set << ", mating " << mating);
+            const Family actual = breed_with(*build, mating, blend_rate);
+            EXPECT_EQ(std::memcmp(expected.genes.data(), actual.genes.data(), expected.genes.size() * sizeof(float)), 0);
+            EXPECT_EQ(std::memcmp(expected.costs.data(), actual.costs.data(), expected.costs.size() * sizeof(float)), 0);
+        }
+    }
+}
+
+TEST(CpuLanes, TheBuildChosenIsTheWidestTheCpuRuns) {
+    EXPECT_STREQ(pe::cpu_lanes::kernels().instruction_set, runnable_builds().back()->instruction_set);
+}
+
+}  // namespace
