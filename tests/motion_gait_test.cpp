@@ -146,4 +146,18 @@ TEST(MotionGait, ASkeletonWithoutLegsIsAnErrorListingItsJoints) {
     }
 }
 
+// Rotations in X Y Z order: the same poses (checked on every joint of a row), so the same strikes and joints;
+// flexion is still the X rotation.
+TEST(MotionGait, AnotherAxisOrderGivesTheSameGait) {
+    const pe::motion::Clip xyz = pe::test::xyz_order(bundled_walk_file());
+    const std::vector<glm::vec3> expected = pe::motion::joint_positions(bundled_walk_file(), 150);
+    const std::vector<glm::vec3> found = pe::motion::joint_positions(xyz, 150);
+    for (std::size_t j = 0; j < expected.size(); ++j) EXPECT_LT(glm::length(found[j] - expected[j]), 1e-3f) << "joint " << j;
+    const GaitAnalysis walk = analyse_gait(bundled_walk_file());
+    const GaitAnalysis gait = analyse_gait(xyz);
+    EXPECT_EQ(gait.strikes.left, walk.strikes.left);
+    EXPECT_EQ(gait.strikes.right, walk.strikes.right);
+    EXPECT_EQ(gait.channels, walk.channels);
+}
+
 }  // namespace

@@ -1,9 +1,13 @@
 // Other skeleton conventions made from the bundled CMU walk, each an exact re-expression of the same motion, so
 // what popengine finds on them can be checked against what it finds on the walk itself.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <string>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/mat4x4.hpp>
 
 #include "motion/bvh.hpp"
 
@@ -92,6 +96,36 @@ inline Clip across_180(Clip clip, const std::string& joint) {
         values[x] = wrap(values[x] + 180.0f);
     }
     return clip;
+}
+
+// Every joint's Zrotation Yrotation Xrotation angles re-expressed as Xrotation Yrotation Zrotation (the same
+// rotation matrix Rz Ry Rx = Rx(a) Ry(b) Rz(c), decomposed from its elements), the channels reordered to match.
+inline Clip xyz_order(const Clip& clip) {
+    Clip result = clip;
+    const std::uint32_t width = clip.channel_count();
+    std::uint32_t first = 0;
+    for (pe::motion::Joint& joint : result.joints) {
+        const std::size_t count = joint.channels.size();
+        if (count >= 3 && joint.channels[count - 3] == Channel::Zrotation && joint.channels[count - 2] == Channel::Yrotation &&
+            joint.channels[count - 1] == Channel::Xrotation) {
+            const std::uint32_t z = first + std::uint32_t(count) - 3;
+            for (std::uint32_t row = 0; row < clip.frame_count; ++row) {
+                float* values = result.motion.data() + std::size_t(row) * width;
+                glm::mat4 m(1.0f);
+                m = glm::rotate(m, glm::radians(values[z]), {0, 0, 1});
+                m = glm::rotate(m, glm::radians(values[z + 1]), {0, 1, 0});
+                m = glm::rotate(m, glm::radians(values[z + 2]), {1, 0, 0});
+                // Rx(a) Ry(b) Rz(c): row 0 column 2 is sin b, (row 1, row 2) of column 2 give a, row 0 of columns 0-1 give c.
+                values[z] = glm::degrees(std::atan2(-m[2][1], m[2][2]));
+                values[z + 1] = glm::degrees(std::asin(std::clamp(m[2][0], -1.0f, 1.0f)));
+                values[z + 2] = glm::degrees(std::atan2(-m[1][0], m[0][0]));
+            }
+            joint.channels[count - 3] = Channel::Xrotation;
+            joint.channels[count - 1] = Channel::Zrotation;
+        }
+        first += std::uint32_t(count);
+    }
+    return result;
 }
 
 }  // namespace pe::test
