@@ -243,6 +243,8 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
     info.subgroup_size = subgroup.subgroupSize;
     info.timestamps = limits.timestampComputeAndGraphics;
     info.timestamp_period_ns = limits.timestampPeriod;
+    info.pipeline_cache_key = {basic.vendorID, basic.deviceID, basic.driverVersion, {}};
+    std::memcpy(info.pipeline_cache_key.uuid.data(), basic.pipelineCacheUUID, VK_UUID_SIZE);
 
     VkPhysicalDeviceMemoryProperties memory{};
     fn.vkGetPhysicalDeviceMemoryProperties(device, &memory);
@@ -376,6 +378,7 @@ Context::Context(Options options)
         check(fn_.vkCreateCommandPool(device_, &pool_info, nullptr, &command_pool_), "vkCreateCommandPool");
         VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
         check(fn_.vkCreateFence(device_, &fence_info, nullptr, &fence_), "vkCreateFence");
+        pipeline_cache_ = std::make_unique<PipelineCache>(fn_, device_, info_.pipeline_cache_key);
     } catch (...) {
         destroy();
         throw;
@@ -387,6 +390,8 @@ Context::~Context() { destroy(); }
 void Context::destroy() {
     if (device_) {
         fn_.vkDeviceWaitIdle(device_);
+        if (pipeline_cache_ && !pipelines_.empty()) pipeline_cache_->save();
+        pipeline_cache_.reset();
         for (auto& [key, p] : pipelines_) {
             fn_.vkDestroyPipeline(device_, p.pipeline, nullptr);
             fn_.vkDestroyPipelineLayout(device_, p.layout, nullptr);
@@ -483,7 +488,8 @@ const Pipeline& Context::pipeline(const Shader& shader, const std::vector<std::u
         pipeline_info.stage.pName = "main";
         pipeline_info.stage.pSpecializationInfo = entries.empty() ? nullptr : &spec;
         pipeline_info.layout = p.layout;
-        result = fn_.vkCreateComputePipelines(device_, VK_NULL_HANDLE, 1, &pipeline_info, nullptr, &p.pipeline);
+        const VkPipelineCache cache = pipeline_cache_ ? pipeline_cache_->handle() : VK_NULL_HANDLE;
+        result = fn_.vkCreateComputePipelines(device_, cache, 1, &pipeline_info, nullptr, &p.pipeline);
         fn_.vkDestroyShaderModule(device_, module, nullptr);
     }
     if (result != VK_SUCCESS) {

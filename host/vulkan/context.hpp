@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "vulkan/functions.hpp"
+#include "vulkan/pipeline_cache.hpp"
 
 namespace pe::vk {
 
@@ -47,6 +48,7 @@ struct DeviceInfo {
     bool timestamps = false;
     double timestamp_period_ns = 0;
     bool has_compute_queue = false;
+    PipelineCacheKey pipeline_cache_key;
 
     std::string type_name() const;
     bool usable() const { return push_descriptors && has_compute_queue; }
@@ -156,8 +158,11 @@ public:
     // True under the test seam POPENGINE_VULKAN_DISCRETE_MEMORY=1, read when the Context is made.
     bool simulates_discrete_memory() const { return simulate_discrete_memory_; }
 
-    // Built once per (shader, specialization constants) and kept for the Context's life.
+    // Built once per (shader, specialization constants) and kept for the Context's life, through the pipeline
+    // cache on disk where there is one; the cache is written back when the Context is destroyed.
     const Pipeline& pipeline(const Shader& shader, const std::vector<std::uint32_t>& specialization);
+    bool pipeline_cache_loaded() const { return pipeline_cache_ && pipeline_cache_->loaded(); }
+    std::optional<std::filesystem::path> pipeline_cache_file() const { return vk::pipeline_cache_file(info_.pipeline_cache_key); }
 
     // Copies between host memory and a buffer; through a staging buffer where the buffer is not host-visible.
     void upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDeviceSize bytes);
@@ -183,6 +188,7 @@ private:
     bool validation_ = false;
     bool simulate_discrete_memory_ = false;
     std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
+    std::unique_ptr<PipelineCache> pipeline_cache_;
 };
 
 // Dispatches and barriers recorded once into one command buffer, submitted with one fence wait per run().

@@ -37,6 +37,9 @@
     X(vkUnmapMemory)                     \
     X(vkFlushMappedMemoryRanges)         \
     X(vkInvalidateMappedMemoryRanges)    \
+    X(vkCreatePipelineCache)             \
+    X(vkDestroyPipelineCache)            \
+    X(vkGetPipelineCacheData)            \
     X(vkCreateShaderModule)              \
     X(vkDestroyShaderModule)             \
     X(vkCreateDescriptorSetLayout)       \
