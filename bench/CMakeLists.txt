@@ -15,6 +15,7 @@ option(POPENGINE_BENCH_PAGMO "Measure pagmo2's sga beside popengine in popengine
 
 add_executable(popengine_experiments
     ${CMAKE_CURRENT_SOURCE_DIR}/experiments.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/measure.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/peers.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/stream.cpp)
 target_link_libraries(popengine_experiments PRIVATE popengine_lib Threads::Threads)
@@ -30,6 +31,7 @@ endif()
 # The generation loop's throughput on both backends beside the plain C++ loop and the memory roofline.
 add_executable(popengine_throughput
     ${CMAKE_CURRENT_SOURCE_DIR}/throughput.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/measure.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/peers.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/stream.cpp)
 target_link_libraries(popengine_throughput PRIVATE popengine_lib Threads::Threads)

@@ -29,6 +29,7 @@
 #include "ga/ga.hpp"
 #include "motion/bundled.hpp"
 #include "motion/reference.hpp"
+#include "measure.hpp"
 #include "peers.hpp"
 #include "ql/ql.hpp"
 #include "report/svg.hpp"
@@ -41,43 +42,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-double median(std::vector<double> values) {
-    std::sort(values.begin(), values.end());
-    return values.empty() ? 0.0 : values[values.size() / 2];
-}
-
-std::string fixed(double value, int digits) {
-    std::ostringstream out;
-    out << std::fixed << std::setprecision(digits) << value;
-    return out.str();
-}
-
-// 12345678 -> "12.3 M"
-std::string si(double value) {
-    const char* units[] = {"", " k", " M", " G"};
-    int u = 0;
-    while (value >= 1000.0 && u < 3) {
-        value /= 1000.0;
-        ++u;
-    }
-    return fixed(value, value < 10 ? 2 : value < 100 ? 1 : 0) + units[u];
-}
-
-std::string cpu_model() {
-    std::ifstream cpuinfo("/proc/cpuinfo");
-    std::string line;
-    while (std::getline(cpuinfo, line)) {
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    }
-    return "unknown";
-}
-
-std::string utc_now() {
-    const std::time_t now = std::time(nullptr);
-    char text[32];
-    std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-    return text;
-}
 
 struct Options {
     std::string out = "bench/results";
@@ -91,32 +55,6 @@ struct Machine {
 };
 
 // ---- Whole GA runs vs N ----
-
-// A whole run's throughput: `loop` counts the generation loop alone (children bred and costed, from the end of
-// the initial population to the last generation), `run` the whole ga::run (initial candidates included, set-up
-// and allocation in its time).
-struct GaTiming {
-    double loop_evaluations_per_second = 0;
-    double run_evaluations_per_second = 0;
-    double run_seconds = 0;
-};
-
-GaTiming time_ga_run(Backend& backend, const motion::Reference& reference, const ga::Config& config) {
-    Clock::time_point loop_start, loop_end;
-    std::uint32_t last_generation = 0;
-    const ga::Result result = ga::run(backend, reference, config, [&](std::uint32_t generation, std::uint32_t) {
-        const auto now = Clock::now();
-        if (generation == 0) loop_start = now;
-        loop_end = now;
-        last_generation = generation;
-    });
-    GaTiming timing;
-    const double loop_seconds = std::chrono::duration<double>(loop_end - loop_start).count();
-    timing.loop_evaluations_per_second = double(last_generation) * config.children() / loop_seconds;
-    timing.run_evaluations_per_second = double(result.evaluations) / result.seconds;
-    timing.run_seconds = result.seconds;
-    return timing;
-}
 
 // The throughput configuration: one whole-motion population (G = 150) that never stops early.
 ga::Config throughput_config(std::uint32_t population, std::uint32_t generations) {
@@ -165,8 +103,8 @@ std::vector<ThroughputRow> measure_throughput(const std::vector<Backend*>& backe
             std::vector<double> loop, whole;
             for (int r = 0; r < options.repeats; ++r) {
                 const GaTiming timing = time_ga_run(*backend, reference, throughput_config(n, generations));
-                loop.push_back(timing.loop_evaluations_per_second);
-                whole.push_back(timing.run_evaluations_per_second);
+                loop.push_back(timing.loop_rate);
+                whole.push_back(timing.run_rate);
             }
             row.loop_rate[engine] = median(loop);
             row.run_rate[engine] = median(whole);

@@ -2,8 +2,6 @@
 // loop of bench/peers.cpp and a STREAM-like triad, all in one process so that every ratio comes from the same
 // machine state. Whole motion (G = 150) at N = 320, 10^4, 10^5, 10^6, and the paper's clustered layout (25
 // populations of N = 320, G = 6); the paper's single N = 320 x 100-generation run end to end. Prints markdown.
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -17,6 +15,7 @@
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bundled.hpp"
+#include "measure.hpp"
 #include "peers.hpp"
 #include "stream.hpp"
 
@@ -25,28 +24,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double cpu_seconds() {
-    rusage usage{};
-    getrusage(RUSAGE_SELF, &usage);
-    return double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) + 1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-}
-
-double median(std::vector<double> values) {
-    std::sort(values.begin(), values.end());
-    return values[values.size() / 2];
-}
-
-std::string mega(double rate) {
-    std::ostringstream out;
-    out << std::fixed << std::setprecision(2) << rate / 1e6 << " M";
-    return out.str();
-}
-
-std::string fixed(double value, int digits) {
-    std::ostringstream out;
-    out << std::fixed << std::setprecision(digits) << value;
-    return out.str();
-}
+std::string mega(double rate) { return fixed(rate / 1e6, 2) + " M"; }
 
 // One engine at one size: evaluations/s of the generation loop and of the whole process, and the cores it kept busy.
 struct Measure {
@@ -57,35 +35,19 @@ struct Measure {
 };
 
 Measure time_popengine(Backend& backend, const motion::Reference& reference, const ga::Config& config) {
-    Clock::time_point loop_start, loop_end;
-    std::uint32_t last = 0;
-    const double cpu_before = cpu_seconds();
-    const auto started = Clock::now();
-    const ga::Result result = ga::run(backend, reference, config, [&](std::uint32_t generation, std::uint32_t) {
-        const auto now = Clock::now();
-        if (generation == 0) loop_start = now;
-        loop_end = now;
-        last = generation;
-    });
-    const double wall = std::chrono::duration<double>(Clock::now() - started).count();
-    Measure m;
-    const std::uint64_t populations = result.populations.size();
-    m.loop_rate = double(last) * config.children() * populations / std::chrono::duration<double>(loop_end - loop_start).count();
-    m.run_rate = double(result.evaluations) / wall;
-    m.cores = (cpu_seconds() - cpu_before) / wall;
-    m.run_ms = wall * 1e3;
-    return m;
+    const GaTiming timing = time_ga_run(backend, reference, config);
+    return {timing.loop_rate, timing.run_rate, timing.cores, timing.run_seconds * 1e3};
 }
 
 Measure time_plain_loop(const WholeMotionCost& cost, std::uint32_t population, std::uint32_t generations, std::uint32_t seed) {
-    const double cpu_before = cpu_seconds();
+    const double cpu_before = process_cpu_seconds();
     const auto started = Clock::now();
     const PeerRun run = plain_ga_loop(cost, population, generations, 0.05, seed);
     const double wall = std::chrono::duration<double>(Clock::now() - started).count();
     Measure m;
     m.loop_rate = run.evaluations_per_second();
     m.run_rate = double(run.evaluations + population) / wall;
-    m.cores = (cpu_seconds() - cpu_before) / wall;
+    m.cores = (process_cpu_seconds() - cpu_before) / wall;
     m.run_ms = wall * 1e3;
     return m;
 }
@@ -110,14 +72,6 @@ ga::Config whole_config(std::uint32_t population, std::uint32_t generations) {
     return config;
 }
 
-std::string lscpu_model() {
-    std::ifstream info("/proc/cpuinfo");
-    for (std::string line; std::getline(info, line);) {
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    }
-    return "unknown CPU";
-}
-
 int run(int repeats, bool quick) {
     const motion::Reference reference = motion::extract_reference(motion::bundled_walk());
     const WholeMotionCost cost(reference);
@@ -134,8 +88,9 @@ int run(int repeats, bool quick) {
     const double bytes_per_evaluation = 3.0 * cost.genes() * 4;   // two parents read, the child written
     const double roofline = bandwidth.triad_bytes_per_second / bytes_per_evaluation;
 
-    std::cout << "# popengine throughput\n\nMachine: " << lscpu_model() << ", " << std::thread::hardware_concurrency()
-              << " hardware threads; Vulkan: " << vulkan_device << ". Medians of " << repeats << " runs.\n"
+    std::cout << "# popengine throughput\n\nMachine: " << cpu_model() << ", " << std::thread::hardware_concurrency()
+              << " hardware threads; CPU backend: " << backends[0]->device_description() << "; Vulkan: " << vulkan_device
+              << ". " << utc_now() << ". Medians of " << repeats << " runs.\n"
               << "STREAM-like triad, " << std::thread::hardware_concurrency() << " threads: "
               << fixed(bandwidth.triad_bytes_per_second / 1e9, 1) << " GB/s, so a child that reads two parents and "
               << "writes itself (3 x 150 x 4 bytes) is bounded at " << mega(roofline) << " evaluations/s.\n\n"
