@@ -2,8 +2,10 @@
 // tables of `popengine ga` and `popengine ql`. Any words either parse or raise pe::InputError; anything else (a
 // crash, a sanitizer report, another exception) is a finding.
 //   ga: Flags::parse with the ga table, then ga_config_from, the config builder (validation included).
-//   ql: its table and config builder live inside run_ql, so run_ql itself is called with --help appended: every
-//       flag is parsed and checked, then it prints the help and returns before any work.
+//   ql: its table and config builder live inside run_ql, so run_ql itself is called with --help first: every
+//       flag is parsed and checked, then it prints the help and returns before any work. (Appended last, --help
+//       was taken as the value of a fuzzed trailing text flag, `--checkpoint --help`, and the run went ahead and
+//       wrote a file named --help.)
 #include <cstddef>
 #include <cstdint>
 #include <iostream>
@@ -40,8 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const bool ga = data[0] % 2 == 0;
     std::istringstream text(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
     std::vector<std::string> words = {"popengine", ga ? "ga" : "ql"};
-    for (std::string word; text >> word;) words.push_back(word);
     if (!ga) words.push_back("--help");
+    for (std::string word; text >> word;) words.push_back(word);
     std::vector<char*> argv;
     for (std::string& word : words) argv.push_back(word.data());
 
