@@ -152,9 +152,11 @@ int run_ql(int argc, char** argv) {
               << backend->name() << " " << backend->device_description() << "\n"
               << std::fixed << std::setprecision(3) << config.characters << " characters x " << config.iterations
               << " iterations x " << config.steps << " steps: " << result.learn_seconds * 1e3 << " ms, "
-              << result.learn_seconds * 1e3 / config.characters << " ms per character, " << std::setprecision(1)
-              << double(result.q_updates) / result.learn_seconds / 1e6 << " M Q-updates/s\n"
-              << std::setprecision(3) << "error (mean |learned - original|): iteration 1 " << result.error_mean.front()
+              << result.learn_seconds * 1e3 / config.characters << " ms per character, " << std::setprecision(1);
+    // A run resumed from its last checkpoint learns nothing more.
+    if (result.q_updates > 0) std::cout << double(result.q_updates) / result.learn_seconds / 1e6 << " M Q-updates/s\n";
+    else std::cout << "nothing left to learn after the checkpoint\n";
+    std::cout << std::setprecision(3) << "error (mean |learned - original|): iteration 1 " << result.error_mean.front()
               << ", iteration " << config.iterations << " mean " << result.error_mean.back() << " min "
               << result.error_min.back() << " max " << result.error_max.back() << "; best character "
               << result.best_character << "\n";
