@@ -248,7 +248,10 @@ void choose_flexion(const Clip& clip, GaitAnalysis& gait) {
     constexpr float kHardlyMoves = 5.0f;   // degrees: a walking hip swings ~40, a knee ~60
     for (int i = 0; i < 4; ++i) {
         const auto [joint, child] = joints[i];
-        if (clip.joints[joint].channels.empty()) throw InputError("the " + std::string(names[i]) + " " + clip.joints[joint].name + " has no channels");
+        const std::vector<Channel>& channels = clip.joints[joint].channels;
+        if (std::none_of(channels.begin(), channels.end(), [](Channel c) { return c >= Channel::Xrotation; }))
+            throw InputError("the " + std::string(names[i]) + " " + clip.joints[joint].name +
+                             " has no rotation channel to learn its flexion from (give --channels)");
         const Flexion flexion = flexion_channel(clip, joint, child, gait.forward, rows);
         gait.channels.push_back(qualified(clip, joint, flexion.channel));
         if (flexion.range < kHardlyMoves) {

@@ -28,7 +28,8 @@ struct Reference {
 };
 
 // Which channels to learn and which stretch of a clip is one gait cycle. The defaults are the bundled CMU walk's
-// left-heel-strike cycle (data/SOURCES.md). Rows are 0-based MOTION rows that count the CMU T-pose as row 0,
+// left-heel-strike cycle (data/SOURCES.md), the ones analyse_gait (motion/gait.hpp) finds on it; the CLI fills a
+// spec from analyse_gait unless the user gives the channels and rows. Rows are 0-based MOTION rows that count the CMU T-pose as row 0,
 // as SOURCES.md counts them; dropping that row keeps every other row's number.
 struct ReferenceSpec {
     // "Joint.Channel": the waist's forward and vertical translation, then hip and knee flexion, left and right.
