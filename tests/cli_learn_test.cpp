@@ -175,6 +175,19 @@ TEST(CliLearn, LearnsAGeneratedSkeletonWithNoFlags) {
             EXPECT_NEAR(t == 2 ? std::abs(std::remainder(difference, 360.0f)) : difference, t == 2 ? 180.0f : 0.0f, 1e-3f)
                 << "frame " << f << " channel " << t;
         }
+    // No wrap flips: every rotation moves less than 90 degrees a frame (the bundled walk's largest step is ~25;
+    // a flip through the short way round +-180 would be over 180).
+    for (const char* name : {"reference_cycle.bvh", "ga_learned.bvh", "ql_learned.bvh"}) {
+        const pe::motion::Clip clip = pe::motion::read_bvh_file((out / name).string());
+        std::uint32_t column = 0;
+        for (const pe::motion::Joint& joint : clip.joints)
+            for (pe::motion::Channel channel : joint.channels) {
+                for (std::uint32_t row = 1; row < clip.frame_count && channel >= pe::motion::Channel::Xrotation; ++row)
+                    EXPECT_LT(std::abs(clip.value(row, column) - clip.value(row - 1, column)), 90.0f)
+                        << name << " " << joint.name << " row " << row;
+                ++column;
+            }
+    }
 }
 
 // preview.svg loops the three clips' 25 frames: one discrete visibility animation per frame and clip, each lasting
