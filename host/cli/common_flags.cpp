@@ -105,6 +105,15 @@ LoadedReference load_reference(const Flags& flags) {
     return loaded;
 }
 
+Json cycle_json(const LoadedReference& loaded) {
+    if (loaded.clip.joints.empty()) return Json();
+    Json cycle = {{"start_row", loaded.spec.cycle_start_row}, {"end_row", loaded.spec.cycle_end_row},
+                  {"method", loaded.cycle_method}, {"t_pose_row_0", loaded.spec.drop_first_row},
+                  {"channels_method", loaded.channels_method}};
+    if (loaded.gait) cycle["heel_strikes"] = {{"left", loaded.gait->strikes.left}, {"right", loaded.gait->strikes.right}};
+    return cycle;
+}
+
 std::vector<outputs::NamedPath> reference_inputs(const Flags& flags) {
     std::vector<outputs::NamedPath> inputs;
     for (const char* flag : {"bvh", "reference-csv"})

@@ -6,6 +6,7 @@
 
 #include "backend.hpp"
 #include "cli/flags.hpp"
+#include "cli/json.hpp"
 #include "cli/output_paths.hpp"
 #include "motion/bvh.hpp"
 #include "motion/gait.hpp"
@@ -28,6 +29,9 @@ struct LoadedReference {
     std::string channels_method;   // "given" or "detected"
 };
 LoadedReference load_reference(const Flags& flags);
+// The cycle rows, how they and the channels were chosen, the T-pose and the heel strikes, for a result file;
+// null for a CSV reference.
+nlohmann::ordered_json cycle_json(const LoadedReference& loaded);
 // The files load_reference reads (--bvh, --reference-csv) as given, for comparing with the outputs.
 std::vector<outputs::NamedPath> reference_inputs(const Flags& flags);
 

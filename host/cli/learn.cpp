@@ -185,6 +185,7 @@ int run_learn(int argc, char** argv) {
     summary["backend"] = backend->name();
     summary["device"] = backend->device_description();
     summary["ga"] = {
+    if (!loaded.clip.joints.empty()) summary["cycle"] = cycle_json(loaded);
     if (!loaded.clip.joints.empty()) {
         summary["cycle"] = {{"start_row", loaded.spec.cycle_start_row}, {"end_row", loaded.spec.cycle_end_row},
                             {"method", loaded.cycle_method}, {"t_pose_row_0", loaded.spec.drop_first_row},
