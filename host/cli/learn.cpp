@@ -168,6 +168,9 @@ int run_learn(int argc, char** argv) {
         motion::write_bvh_file(folder.file("ql_learned.bvh"), ql_clip);
         std::vector<std::uint32_t> frames;
         for (std::uint32_t f = 0; f < reference.frames; f += std::max(1u, reference.frames / 6)) frames.push_back(f);
+        const std::vector<report::FilmstripRow> clips = {
+            {"reference", "#444444", &reference_clip}, {"GA", "#1f77b4", &ga_clip}, {"QL", "#ff7f0e", &ql_clip}};
+        const report::View view = loaded.gait ? report::View{loaded.gait->up, loaded.gait->forward} : report::View{};
         write_text(folder.file("filmstrip.svg"),
                    report::filmstrip_svg("Reference and learned walks over the cycle", clips, frames, view));
         write_text(folder.file("preview.svg"),
@@ -182,17 +185,10 @@ int run_learn(int argc, char** argv) {
     summary["reference"] = loaded.source;
     summary["frames"] = reference.frames;
     summary["channels"] = reference.channels;
+    if (!loaded.clip.joints.empty()) summary["cycle"] = cycle_json(loaded);
     summary["backend"] = backend->name();
     summary["device"] = backend->device_description();
     summary["ga"] = {
-    if (!loaded.clip.joints.empty()) summary["cycle"] = cycle_json(loaded);
-    if (!loaded.clip.joints.empty()) {
-        summary["cycle"] = {{"start_row", loaded.spec.cycle_start_row}, {"end_row", loaded.spec.cycle_end_row},
-                            {"method", loaded.cycle_method}, {"t_pose_row_0", loaded.spec.drop_first_row},
-                            {"channels_method", loaded.channels_method}};
-        if (loaded.gait)
-            summary["cycle"]["heel_strikes"] = {{"left", loaded.gait->strikes.left}, {"right", loaded.gait->strikes.right}};
-    }
         {"pairing", ga::to_string(ga_trial.setting.pairing)},
         {"mating", ga::to_string(ga_trial.setting.mating)},
         {"layout", ga::to_string(ga_config.layout)},
