@@ -175,6 +175,19 @@ std::vector<Case> conformance_cases() {
     cases.push_back({"breed_no_mutation_whole", Op::breed, whole, 6, CostKind::mean_absolute, 2, -1.0f, 0.0});
     cases.push_back({"breed_every_gene_mutates_whole", Op::breed, whole, 6, CostKind::mean_absolute, 0, -1.0f, 1.0});
     cases.push_back({"breed_rmse_whole", Op::breed, whole, 6, CostKind::root_mean_square, 1, -1.0f, 0.2});
+    // The cost kernel over tile widths and odd sizes: N not a multiple of any tile width, G = 6 (a cluster) and
+    // 150 (a whole cycle), P = 1 and many.
+    const struct {
+        BatchShape shape;
+        std::uint32_t transforms;
+    } cost_shapes[] = {{{1, 1, 6}, 6},     {{1, 100, 150}, 6}, {{3, 37, 150}, 6}, {{25, 320, 6}, 6},
+                       {{500, 13, 6}, 6}, {{2, 1000, 150}, 6}, {{4, 65, 150}, 6}, {{1, 333, 6}, 2}};
+    for (const auto& s : cost_shapes) {
+        const std::string shape = "P" + std::to_string(s.shape.populations) + "_N" + std::to_string(s.shape.chromosomes) +
+                                  "_G" + std::to_string(s.shape.genes);
+        cases.push_back({"evaluate_mae_" + shape, Op::evaluate, s.shape, s.transforms});
+        cases.push_back({"evaluate_rmse_" + shape, Op::evaluate, s.shape, s.transforms, CostKind::root_mean_square});
+    }
     const BatchShape many{9, 40, 24};
     for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
         const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
@@ -212,8 +225,10 @@ TEST_P(Conformance, TheCaseDoesWork) {
     const std::vector<float> written = pe::test::random_genes(c.shape, 17, 4.0f);
     if (c.op == Op::breed || c.op == Op::migrate || c.op == Op::init_write) EXPECT_NE(outcome.genes, written);
     else EXPECT_EQ(outcome.genes, written);
-    EXPECT_NE(*std::min_element(outcome.costs.begin(), outcome.costs.end()),
-              *std::max_element(outcome.costs.begin(), outcome.costs.end()));
+    if (c.shape.chromosome_count() > 1) {
+        EXPECT_NE(*std::min_element(outcome.costs.begin(), outcome.costs.end()),
+                  *std::max_element(outcome.costs.begin(), outcome.costs.end()));
+    }
 }
 
 std::vector<Case> staging_cases() {

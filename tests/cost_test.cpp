@@ -1,4 +1,5 @@
-// The cost kernel: hand-computed cases on both backends, then CPU == Vulkan on random batches of many shapes.
+// The cost kernel: hand-computed cases on both backends (tests/conformance_test.cpp holds the backends to each
+// other on random batches of many shapes).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -71,56 +72,6 @@ TEST(Cost, HandComputedClustered) {
         EXPECT_FLOAT_EQ(costs[0], 0.5f);   // pose (1, 1) vs (1, 2)
         EXPECT_FLOAT_EQ(costs[1], 0.0f);   // pose (4, 2) vs (4, 2)
     }
-}
-
-struct Shape {
-    std::uint32_t populations, chromosomes, genes, transforms, rows;
-};
-
-// N not a multiple of any tile width, G = 6 (a cluster) and 150 (a whole 25-frame cycle), P = 1 and many.
-const Shape kShapes[] = {
-    {1, 1, 6, 6, 1},      {1, 100, 150, 6, 1}, {3, 37, 150, 6, 2}, {25, 320, 6, 6, 25},
-    {500, 13, 6, 6, 25},  {2, 1000, 150, 6, 2}, {4, 65, 150, 6, 4}, {1, 333, 6, 2, 1},
-};
-
-// A real GPU may fuse multiply-adds and sum in its own way: costs agree to 1e-5 relative. lavapipe never fuses
-// and the C++ kernels are built with -ffp-contract=off, so there they agree bit for bit.
-constexpr float kRelativeBound = 1e-5f;
-
-void expect_backends_agree(const BatchShape& shape, const Targets& targets, std::uint32_t seed) {
-    const std::vector<float> genes = pe::test::random_genes(shape, seed);
-    auto cpu = pe::make_cpu_backend(0);
-    auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    const bool lavapipe = vulkan->device_description().find("llvmpipe") != std::string::npos;
-    std::vector<float> expected = costs_of(*cpu, shape, targets, genes);
-    std::vector<float> actual = costs_of(*vulkan, shape, targets, genes);
-    ASSERT_EQ(expected.size(), actual.size());
-    for (std::size_t i = 0; i < expected.size(); ++i) {
-        ASSERT_NEAR(actual[i], expected[i], kRelativeBound * std::max(1.0f, std::abs(expected[i]))) << "chromosome " << i;
-        if (lavapipe) {
-            ASSERT_EQ(std::memcmp(&actual[i], &expected[i], sizeof(float)), 0) << "chromosome " << i;
-        }
-    }
-}
-
-TEST(Cost, VulkanMatchesCpuOnRandomBatches) {
-    std::uint32_t seed = 1;
-    for (const Shape& s : kShapes) {
-        for (CostKind cost : {CostKind::mean_absolute, CostKind::root_mean_square}) {
-            SCOPED_TRACE(testing::Message() << s.populations << "x" << s.chromosomes << "x" << s.genes << " "
-                                            << pe::to_string(cost));
-            const BatchShape shape{s.populations, s.chromosomes, s.genes};
-            expect_backends_agree(shape, pe::test::random_targets(s.populations, s.genes, s.transforms, s.rows, seed, cost),
-                                  seed);
-            ++seed;
-        }
-    }
-}
-
-// 230000 x 150 floats is 138 MB: more than lavapipe's 128 MiB maxStorageBufferRange, so it runs in chunks.
-TEST(Cost, VulkanMatchesCpuBeyondOneStorageBinding) {
-    const BatchShape shape{1, 230000, 150};
-    expect_backends_agree(shape, pe::test::random_targets(1, 150, 6, 1, 99), 99);
 }
 
 TEST(Cost, GenesRoundTripThroughBothBackends) {

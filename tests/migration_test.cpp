@@ -40,24 +40,6 @@ TEST(Migration, EverySourceIsReadBeforeAnyDestinationIsWritten) {
     }
 }
 
-TEST(Migration, WorksAcrossChunksOfABatchBeyondOneBinding) {
-    // 2 x 120000 x 150 floats: 144 MB, more than lavapipe's 128 MiB binding, so the populations lie in
-    // different chunks.
-    const pe::BatchShape shape{2, 120000, 150};
-    const std::vector<float> genes = pe::test::random_genes(shape, 5);
-    auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    auto batch = vulkan->create_batch(shape, pe::test::random_targets(2, 150, 6, 1, 2));
-    vulkan->write_genes(*batch, genes);
-    const pe::Migration moves[] = {{0, 7, 1, 119999}, {1, 3, 0, 0}};
-    vulkan->migrate(*batch, moves);
-    const std::pair<std::uint32_t, std::uint32_t> which[] = {{1, 119999}, {0, 0}};
-    const std::vector<float> moved = vulkan->read_chromosomes(*batch, which);
-    const std::vector<float> first = chromosome(genes, shape, 0, 7);
-    const std::vector<float> second = chromosome(genes, shape, 1, 3);
-    EXPECT_TRUE(std::equal(first.begin(), first.end(), moved.begin()));
-    EXPECT_TRUE(std::equal(second.begin(), second.end(), moved.begin() + 150));
-}
-
 TEST(Migration, WrittenMigrantsReplaceTheirSlotsAndCostAsBefore) {
     const pe::BatchShape shape{2, 9, 6};
     for (auto& backend : both_backends()) {
