@@ -208,7 +208,7 @@ int run_ga(int argc, char** argv) {
         }
     }();
     if (!exchange || exchange->rank() == 0) print_ga_table(std::cout, config, result, backend->device_description());
-    write_ga_json(out, config, result, loaded.source, backend->device_description());
+    write_ga_json(out, config, result, loaded.source, cycle_json(loaded), backend->device_description());
     if (exchange) {
         // A fingerprint of every population's best-cost curve, bit for bit: equal runs print equal digests.
         std::uint64_t digest = 14695981039346656037ull;

@@ -24,7 +24,7 @@ void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Resul
 }
 
 void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
-                   const std::string& reference_source, const std::string& device) {
+                   const std::string& reference_source, const Json& cycle, const std::string& device) {
     Json json;
     json["config"] = {
         {"population", config.population},
@@ -46,6 +46,7 @@ void write_ga_json(const std::string& path, const ga::Config& config, const ga::
         {"migration_period", config.islands.period},
         {"migrants", config.islands.migrants},
     };
+    json["cycle"] = cycle;
     json["backend"] = result.backend;
     json["device"] = device;
     json["seconds"] = result.seconds;
