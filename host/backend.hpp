@@ -171,7 +171,8 @@ struct BackendOptions {
 
 std::unique_ptr<Backend> make_cpu_backend(unsigned threads);
 std::unique_ptr<Backend> make_vulkan_backend(std::optional<std::uint32_t> device_index);
-// `automatic` falls back to the CPU backend where Vulkan has no usable device, saying so in one line on `notices`.
+// `automatic` picks Vulkan only on a device that is not a CPU implementation (a GPU); elsewhere, lavapipe included,
+// the CPU backend, saying why in one line on `notices`.
 std::unique_ptr<Backend> make_backend(const BackendOptions& options, std::ostream& notices);
 
 }  // namespace pe
