@@ -165,29 +165,31 @@ lane_uint columns_from(std::uint32_t first) {
 }
 
 // One stage of the 16 x 16 transpose: rows i and i + b (bit b of i clear) swap the b x b blocks off the diagonal
-// of their 2b x 2b block, `keep` and `take` indexing the pair (rows[i], rows[i + b]).
-template <int b>
-KERNEL_FN void butterfly(lane_float (&rows)[kWidth], lane_mask keep, lane_mask take) {
-    for (int i = 0; i < kWidth; ++i) {
-        if (i & b) continue;
-        const lane_float top = rows[i];
-        const lane_float bottom = rows[i + b];
-        rows[i] = __builtin_shuffle(top, bottom, keep);
-        rows[i + b] = __builtin_shuffle(top, bottom, take);
+// of their 2b x 2b block. KEEP and TAKE index the pair (rows[i], rows[i + b]) as __builtin_shufflevector does
+// (GCC and Clang): the new rows i and i + b.
+#define POPENGINE_INDICES(...) __VA_ARGS__
+#define POPENGINE_BUTTERFLY(b, KEEP, TAKE)                                         \
+    for (int i = 0; i < kWidth; ++i) {                                             \
+        if (i & (b)) continue;                                                     \
+        const lane_float top = rows[i];                                            \
+        const lane_float bottom = rows[i + (b)];                                   \
+        rows[i] = __builtin_shufflevector(top, bottom, POPENGINE_INDICES KEEP);    \
+        rows[i + (b)] = __builtin_shufflevector(top, bottom, POPENGINE_INDICES TAKE); \
     }
-}
 
 KERNEL_FN void transpose(lane_float (&rows)[kWidth]) {
     static_assert(kWidth == 16);
-    butterfly<8>(rows, lane_mask{0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23},
-                 lane_mask{8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31});
-    butterfly<4>(rows, lane_mask{0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27},
-                 lane_mask{4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31});
-    butterfly<2>(rows, lane_mask{0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29},
-                 lane_mask{2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31});
-    butterfly<1>(rows, lane_mask{0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30},
-                 lane_mask{1, 17, 3, 19, 5, 21, 7, 23, 9, 25, 11, 27, 13, 29, 15, 31});
+    POPENGINE_BUTTERFLY(8, (0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23),
+                        (8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31))
+    POPENGINE_BUTTERFLY(4, (0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27),
+                        (4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31))
+    POPENGINE_BUTTERFLY(2, (0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29),
+                        (2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31))
+    POPENGINE_BUTTERFLY(1, (0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30),
+                        (1, 17, 3, 19, 5, 21, 7, 23, 9, 25, 11, 27, 13, 29, 15, 31))
 }
+#undef POPENGINE_BUTTERFLY
+#undef POPENGINE_INDICES
 
 // `count` floats, at most a vector's: whole vectors as one move.
 KERNEL_FN void copy_floats(void* to, const void* from, std::uint32_t count) {
