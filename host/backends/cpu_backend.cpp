@@ -3,7 +3,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
-#include <cstdlib>
+#include <new>
 
 #include <limits>
 #include <limits>
@@ -40,14 +40,15 @@ struct HugePageAllocator {
     HugePageAllocator() = default;
     template <typename U>
     HugePageAllocator(const HugePageAllocator<U>&) {}
+    // Through the global aligned operator new, so that a failure reaches whatever reports it (the CLI names the
+    // bytes asked).
     T* allocate(std::size_t count) {
-        const std::size_t bytes = (count * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
-        void* memory = std::aligned_alloc(kHugePage, bytes);
-        if (!memory) throw std::bad_alloc();
-        madvise(memory, bytes, MADV_HUGEPAGE);
+        const std::size_t bytes = count * sizeof(T);
+        void* memory = ::operator new(bytes, std::align_val_t(kHugePage));
+        madvise(memory, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);
         return static_cast<T*>(memory);
     }
-    void deallocate(T* memory, std::size_t) { std::free(memory); }
+    void deallocate(T* memory, std::size_t) { ::operator delete(memory, std::align_val_t(kHugePage)); }
     template <typename U>
     bool operator==(const HugePageAllocator<U>&) const { return true; }
 };
