@@ -32,23 +32,25 @@ std::uint64_t available_memory_bytes() {
 constexpr std::uint32_t kCpuTileWidth = 1;
 
 // Genes in transparent huge pages where the kernel offers them on request (madvise mode): a 10^6 x 150 batch
-// then takes a few hundred page faults to fill instead of 150000, which on a virtual machine cost seconds.
+// then takes a few hundred page faults to fill instead of 150000, which on a virtual machine cost seconds. The
+// memory comes from the global operator new (a large block is fresh mmap pages, untouched until filled), so that a
+// failure reaches whatever reports it (the CLI names the bytes asked); the advice covers its whole pages.
 template <typename T>
 struct HugePageAllocator {
     using value_type = T;
-    static constexpr std::size_t kHugePage = std::size_t(2) << 20;
     HugePageAllocator() = default;
     template <typename U>
     HugePageAllocator(const HugePageAllocator<U>&) {}
-    // Through the global aligned operator new, so that a failure reaches whatever reports it (the CLI names the
-    // bytes asked).
     T* allocate(std::size_t count) {
         const std::size_t bytes = count * sizeof(T);
-        void* memory = ::operator new(bytes, std::align_val_t(kHugePage));
-        madvise(memory, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);
+        void* memory = ::operator new(bytes);
+        const auto page = std::uintptr_t(sysconf(_SC_PAGE_SIZE));
+        const std::uintptr_t first = (std::uintptr_t(memory) + page - 1) / page * page;
+        const std::uintptr_t end = (std::uintptr_t(memory) + bytes) / page * page;
+        if (end > first) madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE);
         return static_cast<T*>(memory);
     }
-    void deallocate(T* memory, std::size_t) { ::operator delete(memory, std::align_val_t(kHugePage)); }
+    void deallocate(T* memory, std::size_t) { ::operator delete(memory); }
     template <typename U>
     bool operator==(const HugePageAllocator<U>&) const { return true; }
 };

@@ -1,5 +1,4 @@
 // popengine's command line: one subcommand per job, each with a table of flags (cli/flags.hpp).
-#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <exception>
@@ -34,6 +33,9 @@ void print_usage(std::ostream& out) {
 
 }  // namespace
 
+// Not under AddressSanitizer, whose own allocation functions must pair with what the Vulkan layers it loads
+// call (with these, the validation layer frees through ours what ASan's operator new gave it).
+#if !defined(__SANITIZE_ADDRESS__)
 // The replaceable global allocation functions, as the default ones but remembering a failed size; the array,
 // nothrow and aligned forms of the standard library call these or free() as the defaults do.
 void* operator new(std::size_t bytes) {
@@ -49,23 +51,7 @@ void* operator new(std::size_t bytes) {
 }
 void operator delete(void* memory) noexcept { std::free(memory); }
 void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
-// The aligned form (the CPU backend's genes, in huge pages), which the standard library serves by aligned_alloc.
-void* operator new(std::size_t bytes, std::align_val_t alignment) {
-    const auto align = static_cast<std::size_t>(alignment);
-    for (;;) {
-        if (void* memory = std::aligned_alloc(align, (std::max<std::size_t>(bytes, 1) + align - 1) / align * align)) {
-            return memory;
-        }
-        if (std::new_handler handler = std::get_new_handler()) {
-            handler();
-            continue;
-        }
-        failed_allocation_bytes = bytes;
-        throw std::bad_alloc();
-    }
-}
-void operator delete(void* memory, std::align_val_t) noexcept { std::free(memory); }
-void operator delete(void* memory, std::size_t, std::align_val_t) noexcept { std::free(memory); }
+#endif
 
 int main(int argc, char** argv) {
     // First, before any thread exists: SIGINT and SIGTERM remove the run's temporaries (cli/output_paths.hpp).
