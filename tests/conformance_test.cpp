@@ -1,4 +1,4 @@
-// The backend conformance table (in the spirit of ggml's test-backend-ops): every GA operation, in a list of
+// The backend conformance table (in the spirit of ggml's test-backend-ops): every GA operation and QL learning, in a list of
 // (op, shape, parameters) cases, run on the CPU backend and on the Vulkan backend, the Vulkan results compared
 // with the CPU's: every gene and every cost bit for bit on lavapipe (which never fuses, like the C++ built with
 // -ffp-contract=off), and within kRelativeBound on any other device, whose division and square root may round
@@ -15,6 +15,7 @@
 #include <random>
 
 #include "backend.hpp"
+#include "backend_ql.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -244,5 +245,69 @@ INSTANTIATE_TEST_SUITE_P(Table, Conformance, testing::ValuesIn(conformance_cases
                          [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
 INSTANTIATE_TEST_SUITE_P(Staging, Conformance, testing::ValuesIn(staging_cases()),
                          [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+// QL learn in the same table's spirit: every learner's errors, greedy policy and Q table, CPU vs Vulkan.
+struct QlCase {
+    std::string name;
+    std::uint32_t frames, transforms, max_actions, characters, iterations, steps;
+    float trace_cut = 0.0f;
+};
+
+void PrintTo(const QlCase& c, std::ostream* out) { *out << c.name; }
+
+pe::QlProblem ql_problem_for(const QlCase& c) {
+    std::mt19937 rng(c.frames * 31 + c.transforms);
+    std::uniform_real_distribution<float> step(-2.0f, 2.0f);
+    pe::QlProblem problem;
+    problem.frames = c.frames;
+    problem.transforms = c.transforms;
+    problem.max_actions = c.max_actions;
+    problem.start.resize(c.transforms);
+    for (float& v : problem.start) v = 5.0f * step(rng);
+    for (std::uint32_t f = 0; f < c.frames; ++f)
+        for (std::uint32_t t = 0; t < c.transforms; ++t)
+            problem.original.push_back((f ? problem.original[(f - 1) * c.transforms + t] : problem.start[t]) + step(rng));
+    for (std::uint32_t t = 0; t < c.transforms; ++t) {
+        const std::uint32_t count = 2 + t % (c.max_actions - 1);
+        problem.action_counts.push_back(count);
+        for (std::uint32_t a = 0; a < c.max_actions; ++a) {
+            problem.action_values.push_back(a < count ? -2.0f + 4.0f * float(a) / float(count - 1) : 0.0f);
+        }
+    }
+    return problem;
+}
+
+pe::QlLearned learn_case(pe::Backend& backend, const QlCase& c) {
+    pe::QlSchedule schedule;
+    schedule.characters = c.characters;
+    schedule.iterations = c.iterations;
+    schedule.end_iteration = c.iterations;
+    schedule.steps = c.steps;
+    schedule.trace_cut = c.trace_cut;
+    schedule.seed = 77;
+    schedule.keep_q_tables = true;
+    return backend.learn_ql(ql_problem_for(c), schedule);
+}
+
+class QlConformance : public testing::TestWithParam<QlCase> {};
+
+TEST_P(QlConformance, VulkanMatchesCpu) {
+    const QlCase& c = GetParam();
+    auto cpu = pe::make_cpu_backend(0);
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    const bool exact = vulkan->device_description().find("llvmpipe") != std::string::npos;
+    const pe::QlLearned expected = learn_case(*cpu, c);
+    const pe::QlLearned actual = learn_case(*vulkan, c);
+    expect_equal(expected.learner_errors, actual.learner_errors, exact, "learner error");
+    expect_equal(expected.q_tables, actual.q_tables, exact, "Q value");
+    if (exact) EXPECT_EQ(expected.policies, actual.policies);
+    EXPECT_NE(*std::min_element(expected.q_tables.begin(), expected.q_tables.end()), 0.0f) << "the case learned nothing";
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, QlConformance,
+                         testing::Values(QlCase{"ql_F25_T6_A11_B9", 25, 6, 11, 9, 3, 5},
+                                         QlCase{"ql_F40_T2_A40_B17", 40, 2, 40, 17, 2, 4},
+                                         QlCase{"ql_trace_cut_F60_T3_A5_B8", 60, 3, 5, 8, 2, 3, 1e-3f}),
+                         [](const testing::TestParamInfo<QlCase>& info) { return info.param.name; });
 
 }  // namespace
