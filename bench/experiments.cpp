@@ -56,16 +56,6 @@ struct Machine {
 
 // ---- Whole GA runs vs N ----
 
-// The throughput configuration: one whole-motion population (G = 150) that never stops early.
-ga::Config throughput_config(std::uint32_t population, std::uint32_t generations) {
-    ga::Config config;
-    config.population = population;
-    config.layout = ga::Layout::whole_motion;
-    config.acceptable_cost = 0.0;
-    config.max_generations = generations;
-    return config;
-}
-
 // Generations so that a run makes about `budget` evaluations, within [1, 1000].
 std::uint32_t generations_for(double budget, std::uint32_t population) {
     return std::uint32_t(std::clamp(budget / population, 1.0, 1000.0));

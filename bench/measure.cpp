@@ -77,4 +77,13 @@ GaTiming time_ga_run(Backend& backend, const motion::Reference& reference, const
     return timing;
 }
 
+ga::Config throughput_config(std::uint32_t population, std::uint32_t generations) {
+    ga::Config config;
+    config.population = population;
+    config.layout = ga::Layout::whole_motion;
+    config.acceptable_cost = 0.0;
+    config.max_generations = generations;
+    return config;
+}
+
 }  // namespace pe::bench

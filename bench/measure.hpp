@@ -27,4 +27,7 @@ struct GaTiming {
 };
 GaTiming time_ga_run(Backend& backend, const motion::Reference& reference, const ga::Config& config);
 
+// The throughput configuration: one whole-motion population (G = 150 on the bundled walk) that never stops early.
+ga::Config throughput_config(std::uint32_t population, std::uint32_t generations);
+
 }  // namespace pe::bench

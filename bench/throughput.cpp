@@ -63,15 +63,6 @@ Measure median_of(int repeats, const std::function<Measure()>& once) {
     return {pick(&Measure::loop_rate), pick(&Measure::run_rate), pick(&Measure::cores), pick(&Measure::run_ms)};
 }
 
-ga::Config whole_config(std::uint32_t population, std::uint32_t generations) {
-    ga::Config config;
-    config.population = population;
-    config.layout = ga::Layout::whole_motion;
-    config.acceptable_cost = 0.0;
-    config.max_generations = generations;
-    return config;
-}
-
 int run(int repeats, bool quick) {
     const motion::Reference reference = motion::extract_reference(motion::bundled_walk());
     const WholeMotionCost cost(reference);
@@ -114,13 +105,13 @@ int run(int repeats, bool quick) {
             }
             const auto backend_generations = backend->name() == "cpu" ? generations : std::max(3u, generations / 4);
             row("popengine " + backend->name(),
-                median_of(repeats, [&] { return time_popengine(*backend, reference, whole_config(n, backend_generations)); }));
+                median_of(repeats, [&] { return time_popengine(*backend, reference, throughput_config(n, backend_generations)); }));
         }
         row("plain C++ loop (1 thread)", plain);
     }
     std::cout << "\n| the paper's clustered layout: 25 populations x N = 320, G = 6 | loop evaluations/s | cores used |\n|---|---|---|\n";
     for (auto& backend : backends) {
-        ga::Config config = whole_config(320, 200);
+        ga::Config config = throughput_config(320, 200);
         config.layout = ga::Layout::clustered;
         const Measure m = median_of(repeats, [&] { return time_popengine(*backend, reference, config); });
         std::cout << "| popengine " << backend->name() << " | " << mega(m.loop_rate) << " | " << fixed(m.cores, 2) << " |\n";
@@ -128,7 +119,7 @@ int run(int repeats, bool quick) {
     std::cout << "\n| the paper's single run, N = 320 x 100 generations, end to end | ms |\n|---|---|\n";
     for (auto& backend : backends) {
         for (const ga::Layout layout : {ga::Layout::whole_motion, ga::Layout::clustered}) {
-            ga::Config config = whole_config(320, 100);
+            ga::Config config = throughput_config(320, 100);
             config.layout = layout;
             ga::run(*backend, reference, config);   // warm: pipelines built
             const Measure m = median_of(std::max(repeats, 5), [&] { return time_popengine(*backend, reference, config); });
