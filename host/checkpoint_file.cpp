@@ -12,6 +12,14 @@
 #include "errors.hpp"
 
 namespace pe::checkpoint {
+
+void put_reference(Writer& out, const motion::Reference& reference) {
+    out.put(reference.frames);
+    out.put(std::uint64_t(reference.channels.size()));
+    for (const std::string& channel : reference.channels) out.put_string(channel);
+    out.put_vector(reference.start);
+    out.put_vector(reference.values);
+}
 namespace {
 
 static_assert(std::endian::native == std::endian::little);

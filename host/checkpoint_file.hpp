@@ -11,6 +11,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "motion/reference.hpp"
+
 namespace pe::checkpoint {
 
 // Names one kind of checkpoint in its file and in every message about it.
@@ -83,6 +85,9 @@ private:
     const char* data_;
     std::size_t left_;
 };
+
+// A reference motion into a fingerprint: its frames, channel names, start pose and values.
+void put_reference(Writer& out, const motion::Reference& reference);
 
 // Atomic: a temporary file in the same folder, fsynced, renamed over `path`. Throws InputError where the file
 // cannot be written.

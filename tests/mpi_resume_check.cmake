@@ -2,16 +2,7 @@
 # (mpirun ... popengine ga ... --mpi) runs for 2K generations in one go, then for K generations with
 # --checkpoint, then resumed to 2K; each rank must have written its own checkpoint (F.rank0, F.rank1, no F) and
 # the resumed ranks must print the same digests as the run in one go. -DK=generations -DOUT=folder.
-set(command)
-set(collect FALSE)
-math(EXPR last "${CMAKE_ARGC} - 1")
-foreach(i RANGE 1 ${last})
-  if(collect)
-    list(APPEND command "${CMAKE_ARGV${i}}")
-  elseif(CMAKE_ARGV${i} STREQUAL "--")
-    set(collect TRUE)
-  endif()
-endforeach()
+include(${CMAKE_CURRENT_LIST_DIR}/command_after_dashes.cmake)
 
 function(run_ga digests_var)
   execute_process(COMMAND ${command} ${ARGN} OUTPUT_VARIABLE output ERROR_VARIABLE output RESULT_VARIABLE rc)

@@ -1,16 +1,7 @@
 # Runs the MPI job given after `--` for a ctest that checks more than an exit code (cmake -P, tests/CMakeLists.txt):
 #   -DEXPECT=deterministic   the job succeeds twice and prints the same "rank R digest X" lines both times
 #   -DEXPECT=failure         the job exits non-zero within MAX_SECONDS and its output matches REGEX
-set(command)
-set(collect FALSE)
-math(EXPR last "${CMAKE_ARGC} - 1")
-foreach(i RANGE 1 ${last})
-  if(collect)
-    list(APPEND command "${CMAKE_ARGV${i}}")
-  elseif(CMAKE_ARGV${i} STREQUAL "--")
-    set(collect TRUE)
-  endif()
-endforeach()
+include(${CMAKE_CURRENT_LIST_DIR}/command_after_dashes.cmake)
 
 function(run_job output_var rc_var seconds_var)
   string(TIMESTAMP start "%s")

@@ -106,11 +106,7 @@ std::uint64_t fingerprint(const Config& config, const motion::Reference& referen
     // A rank's checkpoint holds its own islands: it resumes on the same rank of the same job shape.
     out.put(config.exchange ? config.exchange->rank() : 0u);
     out.put(config.exchange ? config.exchange->ranks() : 1u);
-    out.put(reference.frames);
-    out.put(std::uint64_t(reference.channels.size()));
-    for (const std::string& channel : reference.channels) out.put_string(channel);
-    out.put_vector(reference.start);
-    out.put_vector(reference.values);
+    checkpoint::put_reference(out, reference);
     return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
 }
 

@@ -60,11 +60,7 @@ std::uint64_t fingerprint(const Config& config, const motion::Reference& referen
     out.put(std::uint64_t(config.action_values.size()));
     for (const std::vector<float>& set : config.action_values) out.put_vector(set);
     out.put(config.seed);
-    out.put(reference.frames);
-    out.put(std::uint64_t(reference.channels.size()));
-    for (const std::string& channel : reference.channels) out.put_string(channel);
-    out.put_vector(reference.start);
-    out.put_vector(reference.values);
+    checkpoint::put_reference(out, reference);
     return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
 }
 

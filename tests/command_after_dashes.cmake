@@ -1,0 +1,11 @@
+# Sets `command` to the arguments given after `--` to a `cmake -P` script (the MPI job checks include it).
+set(command)
+set(collect FALSE)
+math(EXPR last "${CMAKE_ARGC} - 1")
+foreach(i RANGE 1 ${last})
+  if(collect)
+    list(APPEND command "${CMAKE_ARGV${i}}")
+  elseif(CMAKE_ARGV${i} STREQUAL "--")
+    set(collect TRUE)
+  endif()
+endforeach()
