@@ -137,3 +137,5 @@ option(POPENGINE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 if(POPENGINE_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+include(cmake/install.cmake)   # cmake --install and find_package(popengine): the rules and package config
