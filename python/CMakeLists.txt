@@ -1,0 +1,51 @@
+# The Python module `popengine` (pybind11; NumPy arrays out): python/module.cpp over the library and the CLI's own
+# code (its flag tables and checks, the reference loading, the main job), so the module accepts, refuses and runs
+# exactly what the command line does. Built where pybind11 and Python 3's headers are found
+# (scripts/install-deps.sh installs Debian's), skipped with a message elsewhere.
+
+# Debian's pybind11, NumPy and pytest are built for Debian's interpreter; a python3 earlier on PATH (pyenv, a
+# virtual environment) may lack them. -DPython3_EXECUTABLE=... chooses another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 2.6 CONFIG)
+endif()
+if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+  message(STATUS "popengine: Python module off (needs pybind11 and Python 3's headers: scripts/install-deps.sh installs them)")
+  return()
+endif()
+message(STATUS "popengine: Python module on (${Python3_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
+
+# An extension module is a shared object, so what it links must be position-independent: the library and the
+# per-instruction-set objects it is made of.
+get_property(popengine_targets DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTY BUILDSYSTEM_TARGETS)
+list(FILTER popengine_targets INCLUDE REGEX "^popengine_(lib|lanes_.*)$")
+set_target_properties(${popengine_targets} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The CLI's sources but main.cpp, which holds main() and the process-wide operator new.
+file(GLOB popengine_cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/cli/*.cpp)
+list(FILTER popengine_cli_sources EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
+# NO_EXTRAS: no link-time optimisation, which would recompile the kernels' callers with other flags.
+pybind11_add_module(popengine_python NO_EXTRAS module.cpp ${popengine_cli_sources})
+set_target_properties(popengine_python PROPERTIES OUTPUT_NAME popengine)
+target_link_libraries(popengine_python PRIVATE popengine_lib)
+
+# Debian's layout, version-independent; the README's PYTHONPATH line names it.
+set(POPENGINE_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING "where cmake --install puts the Python module, under the prefix")
+install(TARGETS popengine_python LIBRARY DESTINATION ${POPENGINE_PYTHON_INSTALL_DIR} COMPONENT python)
+
+# One ctest entry per tests/python/test_*.py, run by Debian's pytest with the module built here first on the path
+# and validation on, as the C++ suites. Any non-zero pytest status fails, 5 (no test collected) included.
+if(POPENGINE_BUILD_TESTS)
+  file(GLOB popengine_python_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/python/test_*.py)
+  foreach(test_file ${popengine_python_tests})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    string(REGEX REPLACE "^test_" "" test_name ${test_name})
+    add_test(NAME Python.${test_name}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
+    set_tests_properties(Python.${test_name} PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=$<TARGET_FILE_DIR:popengine_python>;PYTHONDONTWRITEBYTECODE=1;POPENGINE_VALIDATION=1;LP_NUM_THREADS=0;POPENGINE_CLI=$<TARGET_FILE:popengine>;POPENGINE_BUILD_DIR=${CMAKE_BINARY_DIR};POPENGINE_CMAKE=${CMAKE_COMMAND}")
+  endforeach()
+endif()

@@ -1,0 +1,191 @@
+// The Python module `popengine`: the GA on the walk with NumPy arrays out, and the main job. Keywords are the
+// flags of `popengine ga` / `popengine learn` with dashes as underscores (mutation_rate=0.1 is --mutation-rate 0.1),
+// parsed by the CLI's own flag tables and checks, so a bad value is refused with the CLI's message as ValueError.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli/commands.hpp"
+#include "cli/common_flags.hpp"
+#include "cli/ga_output.hpp"
+#include "errors.hpp"
+#include "ga/ga.hpp"
+#include "vulkan/context.hpp"
+
+namespace py = pybind11;
+
+namespace {
+
+// A keyword's value as the command line spells it. None means "the default", and is left out.
+std::string flag_value(const std::string& keyword, py::handle value) {
+    if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+    if (py::isinstance<py::bool_>(value)) throw py::type_error("popengine: " + keyword + " takes a number or text, not a bool");
+    if (py::hasattr(value, "__index__")) return py::str(py::int_(py::reinterpret_borrow<py::object>(value)));
+    // repr is the shortest text that reads back to the same double.
+    if (py::hasattr(value, "__float__")) return py::repr(py::float_(py::reinterpret_borrow<py::object>(value)));
+    if (py::hasattr(value, "__fspath__")) return py::module_::import("os").attr("fsdecode")(value).cast<std::string>();
+    if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {   // pairing, mating, channels
+        std::string joined;
+        for (py::handle item : value) {
+            if (!py::isinstance<py::str>(item)) throw py::type_error("popengine: " + keyword + " takes a list of str");
+            joined += (joined.empty() ? "" : ",") + item.cast<std::string>();
+        }
+        return joined;
+    }
+    throw py::type_error("popengine: " + keyword + " takes a number, a str, a path or a list of str, not " +
+                         std::string(py::str(py::type::of(value).attr("__name__"))));
+}
+
+// argv for the command: "popengine COMMAND --flag=value ...". The "=" form keeps a value from reading as a flag.
+std::vector<std::string> command_line(const std::string& command, const py::kwargs& keywords) {
+    std::vector<std::string> args = {"popengine", command};
+    for (auto [key, value] : keywords) {
+        if (value.is_none()) continue;
+        std::string flag = key.cast<std::string>();
+        for (char& c : flag) c = c == '_' ? '-' : c;
+        args.push_back("--" + flag + "=" + flag_value(key.cast<std::string>(), value));
+    }
+    return args;
+}
+
+std::vector<char*> argv_of(std::vector<std::string>& args) {
+    std::vector<char*> argv;
+    for (std::string& arg : args) argv.push_back(arg.data());
+    return argv;
+}
+
+// As the CLI exits 1 after a run the validation layer (POPENGINE_VALIDATION) reported on, the call fails.
+class ValidationWatch {
+public:
+    void check() const {
+        const std::uint64_t messages = pe::vk::validation_message_count() - before_;
+        if (messages != 0)
+            throw std::runtime_error("popengine: the Vulkan validation layer reported " + std::to_string(messages) +
+                                     " message(s) (POPENGINE_VALIDATION is set)");
+    }
+
+private:
+    std::uint64_t before_ = pe::vk::validation_message_count();
+};
+
+template <typename T>
+py::array_t<T> array(const std::vector<T>& values, std::vector<py::ssize_t> shape) {
+    py::array_t<T> out(shape);
+    std::copy(values.begin(), values.end(), out.mutable_data());
+    return out;
+}
+
+// Per-trial curves of different lengths (a trial stops at AC) as rows of one array: a stopped trial holds its
+// last value, as the CLI's setting averages count it.
+template <typename Curve>
+py::array_t<float> curves(const std::vector<pe::ga::TrialResult>& trials, Curve curve) {
+    std::size_t length = 0;
+    for (const pe::ga::TrialResult& trial : trials) length = std::max(length, curve(trial).size());
+    std::vector<float> rows;
+    for (const pe::ga::TrialResult& trial : trials) {
+        const std::vector<float>& values = curve(trial);
+        rows.insert(rows.end(), values.begin(), values.end());
+        rows.insert(rows.end(), length - values.size(), values.empty() ? 0.0f : values.back());
+    }
+    return array(rows, {py::ssize_t(trials.size()), py::ssize_t(length)});
+}
+
+py::dict ga(const py::kwargs& keywords) {
+    using namespace pe;
+    std::vector<std::string> args = command_line("ga", keywords);
+    std::vector<char*> argv = argv_of(args);
+    cli::Flags flags("ga", "", cli::join_flags(cli::ga_config_flags(), cli::reference_flags(), cli::backend_flags()));
+    flags.parse(int(argv.size()), argv.data(), 2);
+    ga::Config config = cli::ga_config_from(flags);
+    config.follow_motion_error = true;
+
+    const ValidationWatch validation;
+    std::unique_ptr<cli::LoadedReference> loaded;
+    std::unique_ptr<Backend> backend;
+    ga::Result result;
+    {
+        py::gil_scoped_release release;   // the run may take minutes: other Python threads go on
+        loaded = std::make_unique<cli::LoadedReference>(cli::load_reference(flags));
+        backend = cli::backend_from(flags);
+        result = ga::run(*backend, loaded->reference, config);
+    }
+    validation.check();
+
+    const motion::Reference& reference = loaded->reference;
+    const auto trials = py::ssize_t(result.trials.size());
+    const auto frames = py::ssize_t(reference.frames), transforms = py::ssize_t(reference.transforms());
+    std::vector<std::string> pairing, mating;
+    std::vector<std::uint32_t> trial, steps;
+    std::vector<float> cost, motion_error, learned;
+    for (const ga::TrialResult& t : result.trials) {
+        pairing.push_back(ga::to_string(t.setting.pairing));
+        mating.push_back(ga::to_string(t.setting.mating));
+        trial.push_back(t.trial);
+        steps.push_back(t.steps);
+        cost.push_back(t.cost);
+        motion_error.push_back(t.motion_error);
+        learned.insert(learned.end(), t.learned.values.begin(), t.learned.values.end());
+    }
+    py::dict out;
+    out["backend"] = result.backend;
+    out["device"] = backend->device_description();
+    out["evaluations"] = result.evaluations;
+    out["seconds"] = result.seconds;
+    out["reference_source"] = loaded->source;
+    out["channels"] = reference.channels;
+    out["start"] = array(reference.start, {transforms});
+    out["reference"] = array(reference.values, {frames, transforms});
+    out["pairing"] = pairing;
+    out["mating"] = mating;
+    out["trial"] = array(trial, {trials});
+    out["steps"] = array(steps, {trials});
+    out["cost"] = array(cost, {trials});
+    out["cost_curve"] = curves(result.trials, [](const ga::TrialResult& t) -> const auto& { return t.cost_curve; });
+    out["motion_error"] = array(motion_error, {trials});
+    out["motion_error_curve"] =
+        curves(result.trials, [](const ga::TrialResult& t) -> const auto& { return t.motion_error_curve; });
+    out["learned"] = array(learned, {trials, frames, transforms});
+    return out;
+}
+
+// The main job, `popengine learn`, with its own checks and safe outputs: the folder is written beside `out` and
+// swapped in whole. Returns its summary.json.
+py::object learn(py::handle out, const py::kwargs& keywords) {
+    std::vector<std::string> args = command_line("learn", keywords);
+    const std::string folder = flag_value("out", out);
+    args.push_back("--out=" + folder);
+    std::vector<char*> argv = argv_of(args);
+    const ValidationWatch validation;
+    {
+        py::gil_scoped_release release;
+        pe::cli::run_learn(int(argv.size()), argv.data());
+    }
+    validation.check();
+    py::object path = py::module_::import("pathlib").attr("Path")(folder) / py::str("summary.json");
+    return py::module_::import("json").attr("loads")(path.attr("read_text")());
+}
+
+}  // namespace
+
+PYBIND11_MODULE(popengine, m) {
+    m.doc() = "popengine: GA and Q-learning populations as Vulkan compute shaders, or on the CPU from the same kernels";
+    // pe::InputError is a std::invalid_argument, which pybind11 raises as ValueError; std::bad_alloc is MemoryError.
+    py::register_exception<pe::ResourceError>(m, "ResourceError", PyExc_MemoryError);
+    m.def("ga", &ga,
+          "ga(**flags) -> dict: runs `popengine ga` (every flag as a keyword, dashes as underscores: population=320,\n"
+          "keep=0.5, pairing='random' or a list, mating, trials, blend_rate, mutation_rate, tournament_size, ac, mi,\n"
+          "layout, cost, seed, islands, topology, replacement, migration_period, migrants, backend='auto'|'cpu'|'vulkan',\n"
+          "device, bvh (default: the bundled walk), reference_csv, channels, cycle_start, cycle_end, frames).\n"
+          "Returns backend, device, evaluations, seconds, channels, start [T], reference [F, T] and per trial\n"
+          "(setting-major): pairing, mating, trial, steps, cost, cost_curve [trials, G + 1], motion_error,\n"
+          "motion_error_curve [trials, G + 1], learned [trials, F, T]. A bad value raises ValueError.");
+    m.def("learn", &learn, py::arg("out") = "results",
+          "learn(out='results', **flags) -> dict: the main job, `popengine learn --out OUT` (flags as for ga, and\n"
+          "ql_characters, ql_iterations, ql_steps); writes the results folder and returns its summary.json.");
+    m.def("validation_messages", &pe::vk::validation_message_count,
+          "Vulkan validation messages seen by this process (POPENGINE_VALIDATION=1 turns the layer on).");
+}

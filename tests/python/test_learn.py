@@ -1,0 +1,42 @@
+# popengine.learn: the main job from Python, with the CLI's promises about its results folder.
+import numpy as np
+import pytest
+
+import popengine
+
+# A small main job: the paper's GA settings at a small N and MI, and a few QL characters.
+FLAGS = dict(backend="cpu", population=32, mi=6, seed=3, ql_characters=4, ql_iterations=2, ql_steps=5)
+
+
+def test_learn_writes_the_results_folder(tmp_path):
+    out = tmp_path / "results"
+    summary = popengine.learn(out=out, **FLAGS)
+    assert summary["backend"] == "cpu"
+    for name in summary["files"]:
+        assert (out / name).is_file(), name
+    assert (out / ".popengine-results").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]   # no temporaries left beside it
+    # Its GA half is popengine ga with the same flags.
+    ga = popengine.ga(**{k: v for k, v in FLAGS.items() if not k.startswith("ql_")})
+    assert np.float32(summary["ga"]["cost"]) == ga["cost"][0]
+    np.testing.assert_array_equal(np.float32(summary["ga"]["motion_error_curve"]), ga["motion_error_curve"][0])
+    assert summary["ql"]["iterations"] == 2 and len(summary["ql"]["error_mean"]) == 2
+    # An earlier results folder is replaced whole.
+    again = popengine.learn(out=str(out), **dict(FLAGS, seed=4))
+    assert again["ga"]["cost"] != summary["ga"]["cost"]
+
+
+def test_learn_never_replaces_a_folder_of_the_users(tmp_path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    with pytest.raises(ValueError, match="--out .*mine holds files popengine did not write"):
+        popengine.learn(out=mine, **FLAGS)
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
+
+
+def test_learn_names_a_bad_flag(tmp_path):
+    with pytest.raises(ValueError, match="--ql-steps must be in"):
+        popengine.learn(out=tmp_path / "results", **dict(FLAGS, ql_steps=0))
+    assert not (tmp_path / "results").exists()
