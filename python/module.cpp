@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -154,7 +155,7 @@ py::dict ga(const py::kwargs& keywords) {
 
 // The main job, `popengine learn`, with its own checks and safe outputs: the folder is written beside `out` and
 // swapped in whole. Returns its summary.json.
-py::object learn(py::handle out, const py::kwargs& keywords) {
+py::object learn(const py::object& out, const py::kwargs& keywords) {
     std::vector<std::string> args = command_line("learn", keywords);
     const std::string folder = flag_value("out", out);
     args.push_back("--out=" + folder);
@@ -169,20 +170,35 @@ py::object learn(py::handle out, const py::kwargs& keywords) {
     return py::module_::import("json").attr("loads")(path.attr("read_text")());
 }
 
+// The keywords a command takes, for help(): its flag table in keyword spelling, with defaults and ranges.
+std::string keyword_help(const std::vector<pe::cli::Flag>& table) {
+    std::ostringstream text;
+    for (const pe::cli::Flag& flag : table) {
+        std::string keyword = flag.name;
+        for (char& c : keyword) c = c == '-' ? '_' : c;
+        text << "  " << keyword << (flag.default_value.empty() ? "" : "=" + flag.default_value) << ": " << flag.help;
+        if (flag.kind == pe::cli::Flag::Kind::integer || flag.kind == pe::cli::Flag::Kind::real)
+            text << " [" << flag.min << ", " << flag.max << "]";
+        text << "\n";
+    }
+    return text.str();
+}
+
 }  // namespace
 
 PYBIND11_MODULE(popengine, m) {
     m.doc() = "popengine: GA and Q-learning populations as Vulkan compute shaders, or on the CPU from the same kernels";
     // pe::InputError is a std::invalid_argument, which pybind11 raises as ValueError; std::bad_alloc is MemoryError.
     py::register_exception<pe::ResourceError>(m, "ResourceError", PyExc_MemoryError);
-    m.def("ga", &ga,
-          "ga(**flags) -> dict: runs `popengine ga` (every flag as a keyword, dashes as underscores: population=320,\n"
-          "keep=0.5, pairing='random' or a list, mating, trials, blend_rate, mutation_rate, tournament_size, ac, mi,\n"
-          "layout, cost, seed, islands, topology, replacement, migration_period, migrants, backend='auto'|'cpu'|'vulkan',\n"
-          "device, bvh (default: the bundled walk), reference_csv, channels, cycle_start, cycle_end, frames).\n"
-          "Returns backend, device, evaluations, seconds, channels, start [T], reference [F, T] and per trial\n"
-          "(setting-major): pairing, mating, trial, steps, cost, cost_curve [trials, G + 1], motion_error,\n"
-          "motion_error_curve [trials, G + 1], learned [trials, F, T]. A bad value raises ValueError.");
+    // pybind11 keeps the pointer: the text lives as long as the process.
+    static const std::string ga_doc =
+        "ga(**flags) -> dict: runs `popengine ga`, every flag a keyword with dashes as underscores (a list for a\n"
+        "comma list, None for the default); the CLI's checks refuse a bad value with ValueError.\n\n" +
+        keyword_help(pe::cli::join_flags(pe::cli::ga_config_flags(), pe::cli::reference_flags(), pe::cli::backend_flags())) +
+        "\nReturns backend, device, evaluations, seconds, reference_source, channels, start [T], reference [F, T] and\n"
+        "per trial (setting-major): pairing, mating, trial, steps, cost, cost_curve [trials, G + 1], motion_error,\n"
+        "motion_error_curve [trials, G + 1] (a trial stopped at ac holds its last value), learned [trials, F, T].";
+    m.def("ga", &ga, ga_doc.c_str());
     m.def("learn", &learn, py::arg("out") = "results",
           "learn(out='results', **flags) -> dict: the main job, `popengine learn --out OUT` (flags as for ga, and\n"
           "ql_characters, ql_iterations, ql_steps); writes the results folder and returns its summary.json.");
