@@ -32,8 +32,10 @@ if(POPENGINE_SANITIZE)
 endif()
 
 # Shaders: each shaders/*.comp becomes SPIR-V at build time and is embedded in the library as a uint32 array.
-# A GLSL error stops the build with glslang's file:line message.
+# A GLSL error stops the build with glslang's file:line message. The GA's problem shaders (cost, ga_init,
+# ga_breed) are compiled once per problem, below.
 file(GLOB POPENGINE_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp)
+list(FILTER POPENGINE_SHADERS EXCLUDE REGEX ".*/shaders/(cost|ga_init|ga_breed)\\.comp$")
 set(SPIRV_DIR ${CMAKE_BINARY_DIR}/spirv)
 file(MAKE_DIRECTORY ${SPIRV_DIR})
 set(POPENGINE_SPIRV_SOURCES)
@@ -77,24 +79,16 @@ list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/mpi/.*")   # optional:
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/backends/cpu_ga_lanes.cpp")   # the block below
 add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES} ${BUNDLED_WALK_SOURCE})
 
-# The CPU backend's lane kernels, once per instruction set; host/backends/cpu_ga_dispatch.cpp picks one at run
-# time. The -mno- flags undo -march=native, so that each build holds only its own instructions.
-set(POPENGINE_LANE_ISAS
-    "avx512|AVX-512|-mavx512f -mavx512bw -mavx512dq -mavx512vl -Wno-psabi"
-    "avx2|AVX2|-mavx2 -mno-avx512f -Wno-psabi"
-    "generic|x86-64|-mno-avx2 -mno-avx -mno-avx512f -Wno-psabi")
-foreach(isa ${POPENGINE_LANE_ISAS})
-  string(REPLACE "|" ";" isa "${isa}")
-  list(GET isa 0 isa_namespace)
-  list(GET isa 1 isa_name)
-  list(GET isa 2 isa_flags)
-  separate_arguments(isa_flags)
-  add_library(popengine_lanes_${isa_namespace} OBJECT ${CMAKE_SOURCE_DIR}/host/backends/cpu_ga_lanes.cpp)
-  target_include_directories(popengine_lanes_${isa_namespace} PRIVATE ${CMAKE_SOURCE_DIR}/host)
-  target_compile_options(popengine_lanes_${isa_namespace} PRIVATE ${POPENGINE_CXX_FLAGS} ${isa_flags})
-  target_compile_definitions(popengine_lanes_${isa_namespace} PRIVATE POPENGINE_LANE_ISA=${isa_namespace}
-                             POPENGINE_LANE_ISA_NAME="${isa_name}")
-  target_sources(popengine_lib PRIVATE $<TARGET_OBJECTS:popengine_lanes_${isa_namespace}>)
+# The GA problems' kernels (cmake/popengine_problem.cmake): each compiled into SPIR-V and into the CPU backend's
+# lane builds, from kernels/problems/. A user's program adds its own the same way.
+set(POPENGINE_KERNEL_DIR ${CMAKE_SOURCE_DIR}/kernels)
+set(POPENGINE_SHADER_DIR ${CMAKE_SOURCE_DIR}/shaders)
+set(POPENGINE_LANES_SOURCE ${CMAKE_SOURCE_DIR}/host/backends/cpu_ga_lanes.cpp)
+set(POPENGINE_LANES_INCLUDE_DIR ${CMAKE_SOURCE_DIR}/host)
+set(POPENGINE_KERNEL_CXX_FLAGS ${POPENGINE_CXX_FLAGS})
+include(${CMAKE_SOURCE_DIR}/cmake/popengine_problem.cmake)
+foreach(problem walk sphere rastrigin rosenbrock ackley)
+  popengine_add_problem(popengine_lib NAME ${problem} KERNEL ${CMAKE_SOURCE_DIR}/kernels/problems/${problem}.h)
 endforeach()
 set_target_properties(popengine_lib PROPERTIES OUTPUT_NAME popengine)
 target_include_directories(popengine_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${SPIRV_DIR})

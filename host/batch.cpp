@@ -16,6 +16,11 @@ CostKind parse_cost_kind(const std::string& name) {
 std::string to_string(CostKind kind) { return kind == CostKind::mean_absolute ? "mae" : "rmse"; }
 
 void Targets::validate() const {
+    if (!problem) throw InputError("targets: no problem kernels");
+    if (problem == &problems::walk() && row_stride() != transforms + genes) {
+        throw InputError("targets: the walk's rows hold " + std::to_string(transforms + genes) +
+                         " values (base pose, then originals), not " + std::to_string(row_stride()));
+    }
     if (transforms == 0 || transforms > 64) {
         throw InputError("targets: the number of transforms per frame must be in [1, 64], got " + std::to_string(transforms));
     }

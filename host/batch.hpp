@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "problem_kernels.hpp"
+
 namespace pe {
 
 enum class CostKind : std::uint32_t { mean_absolute = 0, root_mean_square = 1 };
@@ -13,18 +15,23 @@ enum class CostKind : std::uint32_t { mean_absolute = 0, root_mean_square = 1 };
 CostKind parse_cost_kind(const std::string& name);
 std::string to_string(CostKind kind);
 
-// What chromosomes are measured against. A chromosome's genes are increments over frames of `transforms`
-// values each: learnt value (frame f, transform t) = base[t] + the sum of the chromosome's increments of t up
-// to frame f. Whole motion: one chromosome holds every frame (G = F * T). Clustered: G = T, one frame, and
-// base is the pose the cluster starts from.
+// What chromosomes are measured against: a problem's cost kernel (problem_kernels.hpp) and, per population, a
+// row of the data it reads.
+// The walk (the default): a chromosome's genes are increments over frames of `transforms` values each: learnt
+// value (frame f, transform t) = base[t] + the sum of the chromosome's increments of t up to frame f. Whole
+// motion: one chromosome holds every frame (G = F * T). Clustered: G = T, one frame, and base is the pose the
+// cluster starts from. A row holds the `transforms` base values, then the `genes` originals.
+// Other problems: transforms = 1, rows of row_floats values each.
 struct Targets {
+    const ProblemKernels* problem = &problems::walk();
     std::uint32_t transforms = 0;
     std::uint32_t genes = 0;
-    std::vector<float> rows;                       // per row: `transforms` base values, then `genes` originals
+    std::uint32_t row_floats = 0;                  // per row; 0: the walk's transforms + genes
+    std::vector<float> rows;
     std::vector<std::uint32_t> row_of_population;  // one per population
-    CostKind cost = CostKind::mean_absolute;
+    CostKind cost = CostKind::mean_absolute;       // the walk's
 
-    std::uint32_t row_stride() const { return transforms + genes; }
+    std::uint32_t row_stride() const { return row_floats ? row_floats : transforms + genes; }
     std::uint64_t row_count() const { return row_stride() ? rows.size() / row_stride() : 0; }
     std::uint32_t populations() const { return static_cast<std::uint32_t>(row_of_population.size()); }
     // Throws InputError naming what is inconsistent.

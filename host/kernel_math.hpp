@@ -9,7 +9,6 @@ namespace pe::kernel {
 using namespace glm;
 #include "../kernels/common.h"
 #include "../kernels/philox.h"
-#include "../kernels/cost.h"
 #include "../kernels/layout.h"
 #include "../kernels/ql.h"
 #include "../kernels/ga.h"

@@ -4,12 +4,22 @@
 // lane, the mating is the same for every lane (it is a population's), and per-lane events (a mutation) are
 // selects, so a SIMD build runs 16 pairs where the shaders run one.
 //
+// The cost is the problem's (kernels/problems/): the build puts a header named popengine_problem.h on the
+// include path that includes the problem's kernel (cmake/popengine_problem.cmake), which defines
+//   struct ProblemCost            the running state of one chromosome's cost, lane-wide values
+//   void problem_start(GA_CONTEXT_PARAM KERNEL_OUT(ProblemCost) cost)
+//   void problem_gene(GA_CONTEXT_PARAM KERNEL_INOUT(ProblemCost) cost, uint i, uint t, lane_float gene)
+//                                 gene i, called for i = 0 .. GA_GENES - 1 in order; t = i % GA_TRANSFORMS
+//   lane_float problem_finish(GA_CONTEXT_PARAM ProblemCost cost)
+// and may read GA_GENES, GA_TRANSFORMS, GA_COST_KIND and PROBLEM_DATA.
+//
 // The includer says where the data is (as kernels/ql.h's includers do):
-//   GA_GENES, GA_TRANSFORMS, GA_COST_KIND   uint: genes per chromosome, transforms per frame, COST_* kind
-//   GA_POSE_SIZE                  a constant >= GA_TRANSFORMS: the size of the running-pose arrays
+//   GA_GENES, GA_TRANSFORMS, GA_COST_KIND   uint: genes per chromosome, the gene loop's period (the walk's
+//                                 transformations per frame; 1 elsewhere), the walk's COST_* kind
+//   GA_POSE_SIZE                  a constant >= GA_TRANSFORMS: the size of the walk's running-pose arrays
 //   GA_GENE(slot, g)              lane_float: gene g (uint) of the chromosome in `slot` (lane_uint)
 //   GA_STORE_GENE(slot, g, value, mask)   gene g of `slot` = value, in the lanes where mask holds
-//   GA_TARGET(i)                  float: value i of the population's targets row (base pose, then originals)
+//   PROBLEM_DATA(i)               float: value i of the population's data row (the walk: base pose, then originals)
 //   GA_MUTATION_THRESHOLD(i)      lane_uint: threshold i (lane_uint) of the population's mutation table
 //   GA_OVERLAY_CLEAR(child), GA_OVERLAY_STORE(child, g, bits, mask), GA_OVERLAY_LOAD(child, g)
 //                                 a pair's scratch, per child (0 or 1) and gene: the bits of a mutated value, or
@@ -18,10 +28,10 @@
 #ifndef POPENGINE_KERNELS_GA_OPS_H
 #define POPENGINE_KERNELS_GA_OPS_H
 #include "common.h"
-#include "cost.h"
 #include "ga.h"
 #include "lanes.h"
 #include "philox.h"
+#include "popengine_problem.h"
 
 // An overlay entry no mutation wrote: a NaN's bits, which no mutated value has.
 const uint GA_NOT_MUTATED = 0xFFFFFFFFu;
@@ -137,7 +147,7 @@ KERNEL_FN PhiloxBlock ga_pair_block(GaUniforms u, lane_uint pair_index, uint blo
 }
 
 // Both children of a pair, gene after gene: mated (two-point crossover, uniform crossover or blending), mutated,
-// written and costed against the running pose, each parent's gene read once.
+// written and costed, each parent's gene read once.
 KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_OUT(lane_float) first_cost,
                              KERNEL_OUT(lane_float) second_cost) {
     PhiloxBlock draws = ga_pair_block(u, pair.index, 0u);
@@ -146,14 +156,10 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
     lane_uint crossover_mask = lanes_u(0u);
     ga_draw_mutations(GA_CONTEXT_ARG u, 0u, pair.index * 2u);
     ga_draw_mutations(GA_CONTEXT_ARG u, 1u, pair.index * 2u + 1u);
-    lane_float first_pose[GA_POSE_SIZE];
-    lane_float second_pose[GA_POSE_SIZE];
-    for (uint t = 0u; t < GA_TRANSFORMS; ++t) {
-        first_pose[t] = lanes_f(GA_TARGET(t));
-        second_pose[t] = lanes_f(GA_TARGET(t));
-    }
-    lane_float first_sum = lanes_f(0.0f);
-    lane_float second_sum = lanes_f(0.0f);
+    ProblemCost first_running;
+    ProblemCost second_running;
+    problem_start(GA_CONTEXT_ARG first_running);
+    problem_start(GA_CONTEXT_ARG second_running);
     for (uint g = 0u; g < GA_GENES; g += GA_TRANSFORMS) {
         for (uint t = 0u; t < GA_TRANSFORMS; ++t) {
             uint i = g + t;
@@ -187,22 +193,20 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
             second = ga_mutated(GA_CONTEXT_ARG 1u, i, second);
             GA_STORE_GENE(pair.first_child, i, first, pair.write_first);
             GA_STORE_GENE(pair.second_child, i, second, pair.write_second);
-            float original = GA_TARGET(GA_TRANSFORMS + i);
-            cost_step(GA_COST_KIND, first_pose[t], first, original, first_sum);
-            cost_step(GA_COST_KIND, second_pose[t], second, original, second_sum);
+            problem_gene(GA_CONTEXT_ARG first_running, i, t, first);
+            problem_gene(GA_CONTEXT_ARG second_running, i, t, second);
         }
     }
-    first_cost = cost_finish(GA_COST_KIND, first_sum, GA_GENES);
-    second_cost = cost_finish(GA_COST_KIND, second_sum, GA_GENES);
+    first_cost = problem_finish(GA_CONTEXT_ARG first_running);
+    second_cost = problem_finish(GA_CONTEXT_ARG second_running);
 }
 
 // Initial candidate `candidate` of a population: its genes drawn in order from its own stream, written to `slot`
 // where `store` holds (scoring rounds only cost them), and its cost.
 KERNEL_FN lane_float ga_initial_candidate(GA_CONTEXT_PARAM GaUniforms u, lane_uint candidate, lane_uint slot,
                                           lane_mask store) {
-    lane_float pose[GA_POSE_SIZE];
-    for (uint t = 0u; t < GA_TRANSFORMS; ++t) pose[t] = lanes_f(GA_TARGET(t));
-    lane_float sum = lanes_f(0.0f);
+    ProblemCost running;
+    problem_start(GA_CONTEXT_ARG running);
     PhiloxBlock words;
     for (uint g = 0u; g < GA_GENES; g += GA_TRANSFORMS) {
         for (uint t = 0u; t < GA_TRANSFORMS; ++t) {
@@ -214,23 +218,20 @@ KERNEL_FN lane_float ga_initial_candidate(GA_CONTEXT_PARAM GaUniforms u, lane_ui
             }
             lane_float gene = philox_symmetric(philox_word(words, i % 4u), u.gene_range);
             GA_STORE_GENE(slot, i, gene, store);
-            cost_step(GA_COST_KIND, pose[t], gene, GA_TARGET(GA_TRANSFORMS + i), sum);
+            problem_gene(GA_CONTEXT_ARG running, i, t, gene);
         }
     }
-    return cost_finish(GA_COST_KIND, sum, GA_GENES);
+    return problem_finish(GA_CONTEXT_ARG running);
 }
 
 // The cost of the chromosome stored in `slot`.
 KERNEL_FN lane_float ga_chromosome_cost(GA_CONTEXT_PARAM lane_uint slot) {
-    lane_float pose[GA_POSE_SIZE];
-    for (uint t = 0u; t < GA_TRANSFORMS; ++t) pose[t] = lanes_f(GA_TARGET(t));
-    lane_float sum = lanes_f(0.0f);
+    ProblemCost running;
+    problem_start(GA_CONTEXT_ARG running);
     for (uint g = 0u; g < GA_GENES; g += GA_TRANSFORMS) {
-        for (uint t = 0u; t < GA_TRANSFORMS; ++t) {
-            cost_step(GA_COST_KIND, pose[t], GA_GENE(slot, g + t), GA_TARGET(GA_TRANSFORMS + g + t), sum);
-        }
+        for (uint t = 0u; t < GA_TRANSFORMS; ++t) problem_gene(GA_CONTEXT_ARG running, g + t, t, GA_GENE(slot, g + t));
     }
-    return cost_finish(GA_COST_KIND, sum, GA_GENES);
+    return problem_finish(GA_CONTEXT_ARG running);
 }
 
 #endif

@@ -36,6 +36,7 @@ KERNEL_FN lane_uint lane_min(lane_uint a, lane_uint b) { return min(a, b); }
 KERNEL_FN lane_uint lane_max(lane_uint a, lane_uint b) { return max(a, b); }
 KERNEL_FN lane_float lane_min(lane_float a, lane_float b) { return min(a, b); }
 KERNEL_FN lane_float lane_max(lane_float a, lane_float b) { return max(a, b); }
+KERNEL_FN lane_float lane_floor(lane_float x) { return floor(x); }
 // An estimate only: kernels use it where an exact check follows, so builds may compute it differently.
 KERNEL_FN lane_float lane_log2(lane_float x) { return log2(x); }
 #endif

@@ -17,9 +17,4 @@ KERNEL_FN uint chromosome_index(uint tile, uint lane, uint tile_width) {
     return tile * tile_width + lane;
 }
 
-// Targets rows: a base pose of transform_count values, then the original values of the gene_count genes.
-KERNEL_FN uint target_row_stride(uint gene_count, uint transform_count) {
-    return transform_count + gene_count;
-}
-
 #endif

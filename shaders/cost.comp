@@ -8,6 +8,7 @@ layout(local_size_x_id = 0) in;                 // tile width: chromosomes per t
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint COST_KIND = 0u;
+layout(constant_id = 4) const uint ROW_FLOATS = 156u;    // floats per data row
 
 layout(std430, binding = 0) readonly buffer Genes { float genes[]; };
 layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
@@ -28,7 +29,7 @@ uint target_row;
 #define GA_POSE_SIZE TRANSFORMS
 #define GA_GENE(slot, g) genes[gene_index((slot) / gl_WorkGroupSize.x, (slot) % gl_WorkGroupSize.x, g, GENES, gl_WorkGroupSize.x)]
 #define GA_STORE_GENE(slot, g, value, mask)
-#define GA_TARGET(i) targets[target_row + (i)]
+#define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) 0u
 #define GA_OVERLAY_CLEAR(child)
 #define GA_OVERLAY_STORE(child, g, bits, mask)
@@ -44,6 +45,6 @@ void main() {
     uint population = global_tile / push.tiles_per_population;
     uint chromosome = (global_tile % push.tiles_per_population) * gl_WorkGroupSize.x + lane;
     if (chromosome >= push.chromosomes) return;
-    target_row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
+    target_row = target_row_of[population] * ROW_FLOATS;
     costs[chromosome_index(tile, lane, gl_WorkGroupSize.x)] = ga_chromosome_cost(chromosome_index(tile, lane, gl_WorkGroupSize.x));
 }

@@ -11,6 +11,7 @@ layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint COST_KIND = 0u;
+layout(constant_id = 4) const uint ROW_FLOATS = 156u;    // floats per data row
 
 layout(std430, binding = 0) buffer Genes { float genes[]; };
 layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
@@ -40,7 +41,7 @@ layout(push_constant) uniform Push {
     uint key_high;
 } push;
 
-uint target_row;       // the population's targets row
+uint target_row;       // the first float of the population's data row
 uint mutation_table;   // the offset of its mutation thresholds
 
 uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TILE_WIDTH, g, GENES, TILE_WIDTH); }
@@ -51,7 +52,7 @@ uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TI
 #define GA_POSE_SIZE TRANSFORMS
 #define GA_GENE(slot, g) genes[gene_at(slot, g)]
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) genes[gene_at(slot, g)] = value
-#define GA_TARGET(i) targets[target_row + (i)]
+#define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) mutation_skips[mutation_table + (i)]
 // Each invocation's two children's mutations, drawn before their genes (kernels/ga_ops.h).
 uint overlay[2u * GENES];
@@ -87,7 +88,7 @@ void main() {
     u.key_x = push.key_low;
     u.key_y = push.key_high;
     u.generation = dispatch.generation;
-    target_row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
+    target_row = target_row_of[population] * ROW_FLOATS;
     mutation_table = setting.w;
 
     float first_cost;

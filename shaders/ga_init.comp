@@ -11,6 +11,7 @@ layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint COST_KIND = 0u;
 layout(constant_id = 4) const uint WRITE = 0u;
+layout(constant_id = 5) const uint ROW_FLOATS = 156u;    // floats per data row
 
 layout(std430, binding = 0) buffer Genes { float genes[]; };
 layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
@@ -37,7 +38,7 @@ uint target_row;
 #define GA_POSE_SIZE TRANSFORMS
 #define GA_GENE(slot, g) genes[gene_index((slot) / gl_WorkGroupSize.x, (slot) % gl_WorkGroupSize.x, g, GENES, gl_WorkGroupSize.x)]
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) GA_GENE(slot, g) = value
-#define GA_TARGET(i) targets[target_row + (i)]
+#define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) 0u
 #define GA_OVERLAY_CLEAR(child)
 #define GA_OVERLAY_STORE(child, g, bits, mask)
@@ -59,7 +60,7 @@ void main() {
     u.random_stream = settings[2u * population + 1u].x;
     u.key_x = push.key_low;
     u.key_y = push.key_high;
-    target_row = target_row_of[population] * target_row_stride(GENES, TRANSFORMS);
+    target_row = target_row_of[population] * ROW_FLOATS;
     uint candidate = WRITE == 1u ? chosen[slot] : push.round * push.chromosomes + chromosome;
     costs[slot] = ga_initial_candidate(u, candidate, slot, WRITE == 1u);
 }

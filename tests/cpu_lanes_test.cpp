@@ -1,6 +1,6 @@
-// The CPU backend's lane kernels are built once per instruction set (host/backends/cpu_ga_lanes.hpp); every build
-// this machine can run must give the same children and costs, bit for bit, as the one the backend picks, which the
-// conformance table holds to the Vulkan backend.
+// The CPU backend's lane kernels are built once per problem and instruction set (host/backends/cpu_ga_lanes.hpp);
+// every build this machine can run must give the same children and costs, bit for bit, as the one the backend
+// picks, which the conformance table holds to the Vulkan backend.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -17,9 +17,14 @@ struct Family {
     std::vector<float> costs;
 };
 
+const pe::ProblemKernels* const kProblems[] = {&pe::problems::walk(), &pe::problems::sphere(),
+                                               &pe::problems::rastrigin(), &pe::problems::rosenbrock(),
+                                               &pe::problems::ackley()};
+
 // 40 chromosomes of 150 genes; 14 pairs (two groups, the second partial), one pair writing only its second child.
-Family breed_with(const LaneKernels& kernels, std::uint32_t mating, float blend_rate) {
-    const std::uint32_t chromosomes = 64, genes = 150, transforms = 6;
+// The walk reads its 6 transforms' base pose and originals from the row, the benchmarks nothing.
+Family breed_with(const LaneKernels& kernels, bool walk, std::uint32_t mating, float blend_rate) {
+    const std::uint32_t chromosomes = 64, genes = 150, transforms = walk ? 6 : 1;
     std::mt19937 rng(7);
     std::uniform_real_distribution<float> value(-3.0f, 3.0f);
     Family family;
@@ -40,31 +45,37 @@ Family breed_with(const LaneKernels& kernels, std::uint32_t mating, float blend_
     return family;
 }
 
-std::vector<const LaneKernels*> runnable_builds() {
-    std::vector<const LaneKernels*> builds{&pe::cpu_lanes::generic::kernels};
+// ProblemKernels::lanes holds the AVX-512, AVX2 and x86-64 builds, in that order.
+std::vector<const LaneKernels*> runnable_builds(const pe::ProblemKernels& problem) {
+    std::vector<const LaneKernels*> builds{problem.lanes[2]};
     __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx2")) builds.push_back(&pe::cpu_lanes::avx2::kernels);
+    if (__builtin_cpu_supports("avx2")) builds.push_back(problem.lanes[1]);
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
         __builtin_cpu_supports("avx512vl")) {
-        builds.push_back(&pe::cpu_lanes::avx512::kernels);
+        builds.push_back(problem.lanes[0]);
     }
     return builds;
 }
 
 TEST(CpuLanes, EveryInstructionSetBuildBreedsAlike) {
-    for (const auto& [mating, blend_rate] : {std::pair{0u, -1.0f}, {1u, -1.0f}, {2u, 0.25f}, {2u, -1.0f}}) {
-        const Family expected = breed_with(pe::cpu_lanes::kernels(), mating, blend_rate);
-        for (const LaneKernels* build : runnable_builds()) {
-            SCOPED_TRACE(testing::Message() << build->instruction_set << ", mating " << mating);
-            const Family actual = breed_with(*build, mating, blend_rate);
-            EXPECT_EQ(std::memcmp(expected.genes.data(), actual.genes.data(), expected.genes.size() * sizeof(float)), 0);
-            EXPECT_EQ(std::memcmp(expected.costs.data(), actual.costs.data(), expected.costs.size() * sizeof(float)), 0);
+    for (const pe::ProblemKernels* problem : kProblems) {
+        const bool walk = problem == &pe::problems::walk();
+        for (const auto& [mating, blend_rate] : {std::pair{0u, -1.0f}, {1u, -1.0f}, {2u, 0.25f}, {2u, -1.0f}}) {
+            const Family expected = breed_with(pe::cpu_lanes::lanes_for(*problem), walk, mating, blend_rate);
+            for (const LaneKernels* build : runnable_builds(*problem)) {
+                SCOPED_TRACE(testing::Message() << problem->name << ", " << build->instruction_set << ", mating " << mating);
+                const Family actual = breed_with(*build, walk, mating, blend_rate);
+                EXPECT_EQ(std::memcmp(expected.genes.data(), actual.genes.data(), expected.genes.size() * sizeof(float)), 0);
+                EXPECT_EQ(std::memcmp(expected.costs.data(), actual.costs.data(), expected.costs.size() * sizeof(float)), 0);
+            }
         }
     }
 }
 
 TEST(CpuLanes, TheBuildChosenIsTheWidestTheCpuRuns) {
-    EXPECT_STREQ(pe::cpu_lanes::kernels().instruction_set, runnable_builds().back()->instruction_set);
+    for (const pe::ProblemKernels* problem : kProblems) {
+        EXPECT_STREQ(pe::cpu_lanes::lanes_for(*problem).instruction_set, runnable_builds(*problem).back()->instruction_set);
+    }
 }
 
 }  // namespace

@@ -50,10 +50,25 @@ Module parse(std::span<const std::uint32_t> words) {
     return module;
 }
 
+const std::vector<const pe::ProblemKernels*>& builtin_problems() {
+    static const std::vector<const pe::ProblemKernels*> problems = {
+        &pe::problems::walk(), &pe::problems::sphere(), &pe::problems::rastrigin(), &pe::problems::rosenbrock(),
+        &pe::problems::ackley()};
+    return problems;
+}
+
+// Every built-in problem's GA shaders, named "problem/shader", and the QL shader.
 const std::map<std::string, std::span<const std::uint32_t>>& shaders_with_reproduced_rounding() {
-    static const std::map<std::string, std::span<const std::uint32_t>> shaders = {
-        {"ga_breed", pe::spirv::ga_breed}, {"ga_init", pe::spirv::ga_init},
-        {"cost", pe::spirv::cost},         {"ql", pe::spirv::ql}};
+    static const std::map<std::string, std::span<const std::uint32_t>> shaders = [] {
+        std::map<std::string, std::span<const std::uint32_t>> all = {{"ql", pe::spirv::ql}};
+        for (const pe::ProblemKernels* problem : builtin_problems()) {
+            const std::string name = problem->name;
+            all[name + "/ga_breed"] = problem->breed;
+            all[name + "/ga_init"] = problem->initial;
+            all[name + "/cost"] = problem->cost;
+        }
+        return all;
+    }();
     return shaders;
 }
 
@@ -82,15 +97,19 @@ TEST(SpirvPrecise, NoMultiplyAndAddPairIsLeftFusable) {
                 EXPECT_TRUE(module.no_contraction.count(operand)) << name << ": product %" << operand;
             }
         }
-        if (name != "cost") EXPECT_GT(pairs, 0u) << name << ": no multiply-add found, so the check saw nothing";
+        if (name != "walk/cost") EXPECT_GT(pairs, 0u) << name << ": no multiply-add found, so the check saw nothing";
     }
 }
 
-// cost.comp's float arithmetic is the cost alone (kernels/cost.h): every add, subtract and multiply of it.
+// cost.comp's float arithmetic is the problem's cost alone (kernels/problems/): every add, subtract and multiply.
 TEST(SpirvPrecise, EveryCostOperationIsPrecise) {
-    const Module module = parse(pe::spirv::cost);
-    ASSERT_FALSE(module.arithmetic.empty());
-    for (const auto& [id, op] : module.arithmetic) EXPECT_TRUE(module.no_contraction.count(id)) << "%" << id;
+    for (const pe::ProblemKernels* problem : builtin_problems()) {
+        const Module module = parse(problem->cost);
+        ASSERT_FALSE(module.arithmetic.empty()) << problem->name;
+        for (const auto& [id, op] : module.arithmetic) {
+            EXPECT_TRUE(module.no_contraction.count(id)) << problem->name << ": %" << id;
+        }
+    }
 }
 
 }  // namespace

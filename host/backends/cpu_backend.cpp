@@ -57,10 +57,12 @@ struct HugePageAllocator {
 
 class CpuBatch final : public Batch {
 public:
-    CpuBatch(const BatchShape& shape, Targets targets) : Batch(shape, std::move(targets), kCpuTileWidth) {
+    CpuBatch(const BatchShape& shape, Targets targets)
+        : Batch(shape, std::move(targets), kCpuTileWidth), kernels(cpu_lanes::lanes_for(*this->targets().problem)) {
         genes.assign(layout().gene_floats(), 0.0f);
         costs.assign(layout().slots(), 0.0f);
     }
+    const cpu_lanes::LaneKernels& kernels;   // the problem's, for this CPU
     std::vector<float, HugePageAllocator<float>> genes;   // tile order
     std::vector<float> costs;   // tile order
     GaParameters ga;
@@ -123,7 +125,7 @@ public:
     }
     std::string device_description() const override {
         std::ostringstream out;
-        out << "CPU, " << pool_.size() << " threads, " << cpu_lanes::kernels().instruction_set << " lanes";
+        out << "CPU, " << pool_.size() << " threads, " << cpu_lanes::lanes_for(problems::walk()).instruction_set << " lanes";
         return out.str();
     }
 
@@ -163,7 +165,7 @@ public:
         pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
             for (std::uint64_t i = begin; i < end; ++i) {
                 const LaneGroup& group = groups[i];
-                cpu_lanes::kernels().chromosome_costs(view_of(cpu, group.population), group.first, group.count,
+                cpu.kernels.chromosome_costs(view_of(cpu, group.population), group.first, group.count,
                                             cpu.costs.data() + batch.layout().slot(group.population, group.first));
             }
         });
@@ -207,9 +209,9 @@ public:
                 const BredPair* first = pairs.data() + group.first;
                 if (i + 1 < end) {
                     const LaneGroup& next = groups[i + 1];
-                    cpu_lanes::kernels().prefetch_rows(view_of(cpu, next.population), pairs.data() + next.first, next.count);
+                    cpu.kernels.prefetch_rows(view_of(cpu, next.population), pairs.data() + next.first, next.count);
                 }
-                cpu_lanes::kernels().breed_pairs(view_of(cpu, group.population), draws_of(cpu, group.population, generation),
+                cpu.kernels.breed_pairs(view_of(cpu, group.population), draws_of(cpu, group.population, generation),
                                        first, group.count, pair_costs);
                 for (std::uint32_t k = 0; k < group.count; ++k) {
                     const TileLayout& layout = batch.layout();
@@ -289,7 +291,7 @@ private:
                     candidates[k] = candidate_of(group.population, group.first + k);
                     slots[k] = group.first + k;
                 }
-                cpu_lanes::kernels().initial_candidates(view_of(batch, group.population), draws_of(batch, group.population, 0),
+                batch.kernels.initial_candidates(view_of(batch, group.population), draws_of(batch, group.population, 0),
                                               candidates, slots, group.count, write,
                                               batch.costs.data() + batch.layout().slot(group.population, group.first));
             }

@@ -3,17 +3,23 @@
 
 namespace pe::cpu_lanes {
 
-const LaneKernels& kernels() {
-    static const LaneKernels& chosen = [] () -> const LaneKernels& {
-        __builtin_cpu_init();
-        if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-            __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
-            return avx512::kernels;
-        }
-        if (__builtin_cpu_supports("avx2")) return avx2::kernels;
-        return generic::kernels;
-    }();
-    return chosen;
+namespace {
+
+// Index into ProblemKernels::lanes.
+std::size_t widest_lane_build() {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
+        return 0;
+    }
+    return __builtin_cpu_supports("avx2") ? 1 : 2;
+}
+
+}  // namespace
+
+const LaneKernels& lanes_for(const ProblemKernels& problem) {
+    static const std::size_t chosen = widest_lane_build();
+    return *problem.lanes[chosen];
 }
 
 }  // namespace pe::cpu_lanes

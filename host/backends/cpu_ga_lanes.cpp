@@ -1,6 +1,7 @@
 // kernels/ga_ops.h over GCC vector types: lane_float is 16 floats, so every kernel function runs 16 lanes per
 // call. The source is the shaders' own; only the lane vocabulary (kernels/lanes.h) and the accessors differ.
-// Compiled once per instruction set, named by POPENGINE_LANE_ISA (CMakeLists.txt).
+// Compiled once per problem and instruction set (cmake/popengine_problem.cmake), named by POPENGINE_PROBLEM and
+// POPENGINE_LANE_ISA; the problem's kernel is the popengine_problem.h on the include path.
 #include "backends/cpu_ga_lanes.hpp"
 
 #include <cmath>
@@ -13,7 +14,7 @@
 #include <immintrin.h>
 #endif
 
-namespace pe::cpu_lanes::POPENGINE_LANE_ISA {
+namespace pe::cpu_lanes::POPENGINE_PROBLEM::POPENGINE_LANE_ISA {
 namespace {
 
 #define KERNEL_LANES 1
@@ -78,6 +79,10 @@ KERNEL_FN lane_float sqrt(lane_float x) {
     for (int l = 0; l < kWidth; ++l) x[l] = std::sqrt(x[l]);
     return x;
 }
+KERNEL_FN lane_float lane_floor(lane_float x) {
+    for (int l = 0; l < kWidth; ++l) x[l] = std::floor(x[l]);
+    return x;
+}
 
 KERNEL_FN lane_uint gather(const std::uint32_t* base, lane_uint index) {
 #if defined(__AVX512F__)
@@ -89,8 +94,8 @@ KERNEL_FN lane_uint gather(const std::uint32_t* base, lane_uint index) {
 #endif
 }
 
-#include "../../kernels/common.h"
-#include "../../kernels/lanes.h"
+#include "common.h"
+#include "lanes.h"
 
 // A group's chromosomes staged lane-major: gene g of tile column c at tile[g * kTileColumns + c]. The kernels see
 // tile columns as slots, and this build names them lane-consecutively (a pair group's fathers in columns 0-15,
@@ -130,13 +135,13 @@ KERNEL_FN void overlay_store(float* tile, std::uint32_t child, lane_uint gene, l
 #define GA_GENE(slot, g) tile_load(ctx.parents, g, slot)
 // Every lane stores into the tile; stage_out writes only the rows whose lanes are masked in.
 #define GA_STORE_GENE(slot, g, value, mask) (static_cast<void>(mask), tile_store(ctx.children, g, slot, value))
-#define GA_TARGET(i) ctx.view.targets_row[i]
+#define PROBLEM_DATA(i) ctx.view.data_row[i]
 #define GA_MUTATION_THRESHOLD(i) gather(ctx.view.thresholds, i)
 #define GA_OVERLAY_CLEAR(child) \
     for (std::uint32_t g = 0; g < GA_GENES; ++g) tile_store(ctx.children, g, lanes_u((child) * kCpuLanes), (lane_float)lanes_u(GA_NOT_MUTATED))
 #define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.children, child, g, bits, mask)
 #define GA_OVERLAY_LOAD(child, g) (lane_uint) tile_load(ctx.children, g, lanes_u((child) * kCpuLanes))
-#include "../../kernels/ga_ops.h"
+#include "ga_ops.h"
 
 GaUniforms uniforms_of(const PopulationDraws& draws) {
     GaUniforms u;
@@ -321,4 +326,4 @@ void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint
 
 extern const LaneKernels kernels{POPENGINE_LANE_ISA_NAME, breed_pairs, prefetch_rows, initial_candidates, chromosome_costs};
 
-}  // namespace pe::cpu_lanes::POPENGINE_LANE_ISA
+}  // namespace pe::cpu_lanes::POPENGINE_PROBLEM::POPENGINE_LANE_ISA

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "backend.hpp"
+#include "problem_kernels.hpp"
 
 namespace pe::cpu_lanes {
 
@@ -13,7 +14,7 @@ inline constexpr std::uint32_t kCpuLanes = 16;
 // One population's chromosomes, chromosome-major (chromosome c's gene g at genes[c * genes_per_chromosome + g]).
 struct PopulationView {
     float* genes;
-    const float* targets_row;            // base pose, then originals
+    const float* data_row;               // the problem's data (the walk: base pose, then originals)
     const std::uint32_t* thresholds;     // its mutation table
     std::uint32_t genes_per_chromosome;
     std::uint32_t transforms;
@@ -30,8 +31,9 @@ struct PopulationDraws {
     std::uint32_t generation;
 };
 
-// The lane kernels of one instruction set. The lane build is compiled once per set (CMakeLists.txt:
-// POPENGINE_LANE_ISA), and kernels() picks the widest the running CPU has, so one binary runs on either.
+// The lane kernels of one problem and instruction set. The lane build is compiled once per problem and set
+// (cmake/popengine_problem.cmake), and lanes_for() picks the widest the running CPU has, so one binary runs on
+// either.
 struct LaneKernels {
     const char* instruction_set;
     // Breeds `count` <= kCpuLanes pairs of the population; costs[2i] and costs[2i + 1] are pair i's children's.
@@ -47,11 +49,7 @@ struct LaneKernels {
     void (*chromosome_costs)(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs);
 };
 
-namespace avx512 { extern const LaneKernels kernels; }
-namespace avx2 { extern const LaneKernels kernels; }
-namespace generic { extern const LaneKernels kernels; }
-
-// AVX-512 (F, BW, DQ, VL) where the CPU has it, else AVX2, else the x86-64 baseline.
-const LaneKernels& kernels();
+// The problem's build for this CPU: AVX-512 (F, BW, DQ, VL) where it has it, else AVX2, else the x86-64 baseline.
+const LaneKernels& lanes_for(const ProblemKernels& problem);
 
 }  // namespace pe::cpu_lanes

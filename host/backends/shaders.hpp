@@ -2,13 +2,11 @@
 #pragma once
 #include <cstdint>
 
+#include "problem_kernels.hpp"
 #include "vulkan/context.hpp"
 
 namespace pe::spirv {
-extern const std::span<const std::uint32_t> cost;
 extern const std::span<const std::uint32_t> philox_fill;
-extern const std::span<const std::uint32_t> ga_init;
-extern const std::span<const std::uint32_t> ga_breed;
 extern const std::span<const std::uint32_t> ga_migrate;
 extern const std::span<const std::uint32_t> ql;
 }  // namespace pe::spirv
@@ -58,9 +56,17 @@ struct GaMigrateDispatch {
 };
 inline constexpr std::uint32_t kMigrateWorkgroupSize = 64;
 
-inline const vk::Shader cost{"cost.comp", spirv::cost, 4, sizeof(CostPush)};
-inline const vk::Shader ga_init{"ga_init.comp", spirv::ga_init, 6, sizeof(GaInitPush)};
-inline const vk::Shader ga_breed{"ga_breed.comp", spirv::ga_breed, 8, sizeof(GaBreedPush)};
+// A problem's three GA shaders (problem_kernels.hpp): shaders/cost.comp, ga_init.comp and ga_breed.comp
+// compiled with it.
+struct ProblemShaders {
+    explicit ProblemShaders(const ProblemKernels& problem)
+        : cost{"cost.comp", problem.cost, 4, sizeof(CostPush)},
+          initial{"ga_init.comp", problem.initial, 6, sizeof(GaInitPush)},
+          breed{"ga_breed.comp", problem.breed, 8, sizeof(GaBreedPush)} {}
+    vk::Shader cost;
+    vk::Shader initial;
+    vk::Shader breed;
+};
 inline const vk::Shader ga_migrate{"ga_migrate.comp", spirv::ga_migrate, 5, 0};
 inline const vk::Shader philox_fill{"philox_fill.comp", spirv::philox_fill, 1, sizeof(PhiloxPush)};
 

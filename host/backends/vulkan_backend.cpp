@@ -321,6 +321,15 @@ public:
 private:
     static VulkanBatch& as_vulkan(Batch& batch) { return static_cast<VulkanBatch&>(batch); }
 
+    // The batch's problem's shaders, made once per problem: the context keys its pipelines by shader address, so
+    // they live as long as the backend.
+    const shaders::ProblemShaders& shaders_of(const VulkanBatch& batch) {
+        const ProblemKernels* problem = batch.targets().problem;
+        auto found = problem_shaders_.find(problem);
+        if (found == problem_shaders_.end()) found = problem_shaders_.try_emplace(problem, *problem).first;
+        return found->second;
+    }
+
     // Mating reads across a whole population, so one population must fit one storage binding: refused when the
     // GA is set up, before any work.
     void check_population_fits_binding(const VulkanBatch& batch) const {
@@ -353,8 +362,9 @@ private:
     std::unique_ptr<vk::Sequence> record_initial(const VulkanBatch& batch, std::uint32_t round, bool write) {
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
-            shaders::ga_init, {layout.tile_width, layout.genes, batch.targets().transforms,
-                               static_cast<std::uint32_t>(batch.targets().cost), write ? 1u : 0u});
+            shaders_of(batch).initial, {layout.tile_width, layout.genes, batch.targets().transforms,
+                               static_cast<std::uint32_t>(batch.targets().cost), write ? 1u : 0u,
+                               batch.targets().row_stride()});
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (const TileChunk& chunk : batch.plan.chunks) {
             const shaders::GaInitPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
@@ -495,8 +505,8 @@ private:
     std::unique_ptr<vk::Sequence> record_breed(const VulkanBatch& batch) {
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
-            shaders::ga_breed, {layout.tile_width, layout.genes, batch.targets().transforms,
-                                static_cast<std::uint32_t>(batch.targets().cost)});
+            shaders_of(batch).breed, {layout.tile_width, layout.genes, batch.targets().transforms,
+                                static_cast<std::uint32_t>(batch.targets().cost), batch.targets().row_stride()});
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
             const TileChunk& chunk = batch.plan.chunks[k];
@@ -522,8 +532,8 @@ private:
     std::unique_ptr<vk::Sequence> record_evaluate(const VulkanBatch& batch) {
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
-            shaders::cost, {layout.tile_width, layout.genes, batch.targets().transforms,
-                            static_cast<std::uint32_t>(batch.targets().cost)});
+            shaders_of(batch).cost, {layout.tile_width, layout.genes, batch.targets().transforms,
+                            static_cast<std::uint32_t>(batch.targets().cost), batch.targets().row_stride()});
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (const TileChunk& chunk : batch.plan.chunks) {
             const shaders::CostPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
@@ -537,6 +547,7 @@ private:
 
     vk::Context context_;
     ThreadPool host_threads_;
+    std::map<const ProblemKernels*, shaders::ProblemShaders> problem_shaders_;
 };
 
 }  // namespace

@@ -79,8 +79,9 @@ bool still_running(const PopulationResult& result, const Config& config) {
     return !(result.best_cost < config.acceptable_cost) && result.generations < config.max_generations;
 }
 
-std::uint64_t fingerprint(const Config& config, const motion::Reference& reference) {
-    Writer out;
+namespace {
+
+void put_config(Writer& out, const Config& config) {
     out.put(config.population);
     out.put(config.keep_fraction);
     out.put(config.oversample);
@@ -106,7 +107,24 @@ std::uint64_t fingerprint(const Config& config, const motion::Reference& referen
     // A rank's checkpoint holds its own islands: it resumes on the same rank of the same job shape.
     out.put(config.exchange ? config.exchange->rank() : 0u);
     out.put(config.exchange ? config.exchange->ranks() : 1u);
+}
+
+}  // namespace
+
+std::uint64_t fingerprint(const Config& config, const motion::Reference& reference) {
+    Writer out;
+    put_config(out, config);
     checkpoint::put_reference(out, reference);
+    return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
+}
+
+std::uint64_t fingerprint(const Config& config, const Problem& problem) {
+    Writer out;
+    put_config(out, config);
+    out.put_string(problem.kernels->name);
+    out.put(problem.genes);
+    out.put(problem.gene_range);
+    out.put_vector(problem.data);
     return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
 }
 

@@ -12,6 +12,7 @@
 
 #include "batch.hpp"
 #include "ga/ga.hpp"
+#include "ga/problem.hpp"
 #include "motion/reference.hpp"
 
 namespace pe::ga {
@@ -46,6 +47,8 @@ struct Checkpoint {
 // A hash of everything that decides a run's course: every Config field but max_generations and the checkpoint
 // paths, and the reference motion.
 std::uint64_t fingerprint(const Config& config, const motion::Reference& reference);
+// The same for another problem: its kernel's name, G, m and data.
+std::uint64_t fingerprint(const Config& config, const Problem& problem);
 
 // Atomic: a temporary file in the same folder, fsynced, renamed over `path`. Throws InputError where the file
 // cannot be written.

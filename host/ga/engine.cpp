@@ -22,12 +22,14 @@ std::uint32_t mating_code(Mating mating) {
     return kernel::MATING_BLEND;
 }
 
-// The rank order as one integer per chromosome: costs are never negative, so their bits ascend with them (-0
-// counted as +0), and the slot in the low word breaks ties as rank() does.
+// The rank order as one integer per chromosome: the cost's bits made to ascend with it (negative costs
+// flipped whole, the others above them; -0 counted as +0, a NaN last), and the slot in the low word breaks ties
+// as rank() does.
 std::uint64_t rank_key(float cost, std::uint32_t slot) {
     std::uint32_t bits;
     std::memcpy(&bits, &cost, sizeof(bits));
     if (bits == 0x80000000u) bits = 0;
+    bits = std::isnan(cost) ? 0xFFFFFFFFu : (bits & 0x80000000u) ? ~bits : bits | 0x80000000u;
     return std::uint64_t(bits) << 32 | slot;
 }
 
@@ -109,6 +111,14 @@ std::vector<std::uint32_t> best_islands(const std::vector<PopulationState>& stat
     return best;
 }
 
+// The best chromosome of every problem's best island, [problem][gene].
+std::vector<float> best_chromosomes(Backend& backend, const Batch& batch, const std::vector<PopulationState>& states,
+                                    std::uint32_t islands) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
+    for (std::uint32_t p : best_islands(states, islands)) best.push_back({p, states[p].order[0]});
+    return backend.read_chromosomes(batch, best);
+}
+
 // The learnt motion of every run from its problems' best chromosomes, and its mean absolute error: the
 // increments summed from the start pose, cluster after cluster.
 struct LearntMotions {
@@ -116,14 +126,10 @@ struct LearntMotions {
     std::vector<float> errors;
 };
 
-LearntMotions learnt_motions(Backend& backend, const Batch& batch, const std::vector<PopulationState>& states,
-                             const motion::Reference& reference, std::uint32_t clusters, std::uint32_t islands) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
-    for (std::uint32_t p : best_islands(states, islands)) best.push_back({p, states[p].order[0]});
-    const std::vector<float> genes = backend.read_chromosomes(batch, best);
+LearntMotions learnt_motions(const motion::Reference& reference, const std::vector<float>& genes,
+                             std::uint32_t clusters, std::uint32_t g_count) {
     const std::uint32_t t_count = reference.transforms();
-    const std::uint32_t g_count = batch.shape().genes;
-    const auto runs = std::uint32_t(best.size() / clusters);
+    const auto runs = std::uint32_t(genes.size() / (std::size_t(clusters) * g_count));
     LearntMotions learnt{std::vector<motion::Reference>(runs, reference), std::vector<float>(runs, 0.0f)};
     for (std::uint32_t run = 0; run < runs; ++run) {
         std::vector<float> pose = reference.start;
@@ -207,24 +213,62 @@ struct Engine::MigrationPlan {
     std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals;  // (problem, arrival) from other processes
 };
 
+// What the engine runs on: the batch's targets and what follows from the problem.
+struct Engine::Definition {
+    std::optional<motion::Reference> reference;   // the walk's
+    Targets targets;
+    std::uint32_t clusters = 1;                   // populations of a run
+    float gene_range = 0;
+    std::uint64_t fingerprint = 0;
+};
+
+Engine::Definition Engine::walk(const motion::Reference& reference, const Config& config) {
+    config.validate();
+    Definition walk{reference, {}, config.layout == Layout::clustered ? reference.frames : 1, gene_range_of(reference),
+                    fingerprint(config, reference)};
+    walk.targets = targets_for(reference, config.layout, config.cost, std::uint32_t(config.settings.size() * config.trials),
+                               config.local_islands());
+    return walk;
+}
+
+Engine::Definition Engine::definition_of(const Problem& problem, const Config& config) {
+    config.validate();
+    problem.validate();
+    if (config.follow_motion_error) throw InputError("ga: following the motion error needs the walk, not a problem");
+    Definition definition{std::nullopt, {}, 1, problem.gene_range, fingerprint(config, problem)};
+    Targets& targets = definition.targets;
+    targets.problem = problem.kernels;
+    targets.transforms = 1;
+    targets.genes = problem.genes;
+    // A storage buffer is never empty: a problem without data still gets one row of one float.
+    targets.rows = problem.data.empty() ? std::vector<float>{0.0f} : problem.data;
+    targets.row_floats = std::uint32_t(targets.rows.size());
+    targets.row_of_population.assign(std::size_t(config.settings.size()) * config.trials * config.local_islands(), 0);
+    return definition;
+}
+
 Engine::Engine(Backend& backend, const motion::Reference& reference, const Config& config)
-    : backend_(backend), reference_(reference), config_(config), started_(std::chrono::steady_clock::now()) {
-    config_.validate();
-    const float gene_range = gene_range_of(reference_);
+    : Engine(backend, config, walk(reference, config)) {}
+
+Engine::Engine(Backend& backend, const Problem& problem, const Config& config)
+    : Engine(backend, config, definition_of(problem, config)) {}
+
+Engine::Engine(Backend& backend, const Config& config, Definition definition)
+    : backend_(backend), reference_(std::move(definition.reference)), config_(config),
+      started_(std::chrono::steady_clock::now()) {
     runs_ = std::uint32_t(config_.settings.size() * config_.trials);
-    clusters_ = config_.layout == Layout::clustered ? reference_.frames : 1;
+    clusters_ = definition.clusters;
     islands_ = config_.local_islands();
     first_island_ = config_.exchange ? config_.exchange->rank() * islands_ : 0;
-    fingerprint_ = fingerprint(config_, reference_);
-    Targets targets = targets_for(reference_, config_.layout, config_.cost, runs_, islands_);
-    const BatchShape shape{runs_ * clusters_ * islands_, config_.population, targets.genes};
+    fingerprint_ = definition.fingerprint;
+    const BatchShape shape{runs_ * clusters_ * islands_, config_.population, definition.targets.genes};
     Checkpoint resumed;
     if (!config_.resume_from.empty()) {
         resumed = read_checkpoint(config_.resume_from);
         check_resumable(resumed, config_, fingerprint_, shape, runs_);
     }
-    batch_ = backend_.create_batch(shape, std::move(targets));
-    set_parameters(gene_range);
+    batch_ = backend_.create_batch(shape, std::move(definition.targets));
+    set_parameters(definition.gene_range);
     totals_.backend = backend_.name();
     motion_error_curves_.resize(runs_);
     if (config_.resume_from.empty()) {
@@ -439,7 +483,8 @@ void Engine::receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::A
 
 void Engine::follow_motion() {
     if (!config_.follow_motion_error) return;
-    const LearntMotions learnt = learnt_motions(backend_, *batch_, states_, reference_, clusters_, islands_);
+    const LearntMotions learnt = learnt_motions(*reference_, best_chromosomes(backend_, *batch_, states_, islands_),
+                                                clusters_, batch_->shape().genes);
     for (std::uint32_t r = 0; r < runs_; ++r) motion_error_curves_[r].push_back(learnt.errors[r]);
 }
 
@@ -481,12 +526,18 @@ TrialResult Engine::trial_result(std::uint32_t run, const std::vector<std::uint3
 
 Result Engine::result() const {
     Result result = totals_;
-    LearntMotions learnt = learnt_motions(backend_, *batch_, states_, reference_, clusters_, islands_);
+    const std::vector<float> best = best_chromosomes(backend_, *batch_, states_, islands_);
+    const std::size_t run_genes = std::size_t(clusters_) * batch_->shape().genes;
+    LearntMotions learnt;
+    if (reference_) learnt = learnt_motions(*reference_, best, clusters_, batch_->shape().genes);
     const std::vector<std::uint32_t> representative = best_islands(states_, islands_);
     for (std::uint32_t run = 0; run < runs_; ++run) {
         TrialResult trial = trial_result(run, representative);
-        trial.learned = std::move(learnt.motions[run]);
-        trial.motion_error = learnt.errors[run];
+        trial.best_genes.assign(best.begin() + std::ptrdiff_t(run * run_genes), best.begin() + std::ptrdiff_t((run + 1) * run_genes));
+        if (reference_) {
+            trial.learned = std::move(learnt.motions[run]);
+            trial.motion_error = learnt.errors[run];
+        }
         result.trials.push_back(std::move(trial));
     }
     for (const PopulationState& state : states_) result.populations.push_back(state.result);

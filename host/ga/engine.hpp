@@ -8,6 +8,7 @@
 // Construction (start):
 //     validate the config and reference; refuse a checkpoint that cannot be resumed
 //     m = the reference's largest |increment|                      genes are drawn uniform in [-m, m)
+//         (another problem, ga/problem.hpp: its gene range; P = settings x trials x islands, G its length)
 //     for each population p:                                         (or: restore genes, costs and curves)
 //         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
 //         sort the N by cost (ties: the lower slot), record the best cost
@@ -22,6 +23,7 @@
 //                                               blend b x father + (1 - b) x mother, b fixed or per gene in [0, 1)
 //             mutate: each gene with probability mutation_rate is redrawn uniform in [-m, m)
 //             cost    = mean |start + running sum of genes - original| (or RMSE) over its G genes
+//                       (another problem: its kernel's cost, kernels/problems/)
 //         sort by cost (ties: the lower slot)
 //     if islands > 1, the topology has links and g % period == 0:   migrate()
 //     for each population that ran: record its best cost; it stops once best < AC or g = MI
@@ -47,6 +49,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -54,6 +57,7 @@
 #include "backend.hpp"
 #include "ga/checkpoint.hpp"
 #include "ga/ga.hpp"
+#include "ga/problem.hpp"
 #include "motion/reference.hpp"
 
 namespace pe {
@@ -67,6 +71,9 @@ public:
     // Validates the config and reference (InputError naming the problem), then creates the batch and makes the
     // initial population, or continues the run Config::resume_from holds.
     Engine(Backend& backend, const motion::Reference& reference, const Config& config);
+    // The same for another problem (ga/problem.hpp): one population per setting, trial and island; the layout,
+    // cost and motion error of the config are the walk's and do not apply.
+    Engine(Backend& backend, const Problem& problem, const Config& config);
 
     // The last generation bred: 0 after the initial population, the checkpoint's after a resume.
     std::uint32_t generation() const { return generation_; }
@@ -88,6 +95,10 @@ public:
 
 private:
     struct MigrationPlan;
+    struct Definition;
+    static Definition walk(const motion::Reference& reference, const Config& config);
+    static Definition definition_of(const Problem& problem, const Config& config);
+    Engine(Backend& backend, const Config& config, Definition definition);
 
     const Setting& setting_of(std::uint32_t population) const;
     std::uint32_t stream_of(std::uint32_t population) const;
@@ -106,7 +117,7 @@ private:
     TrialResult trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const;
 
     Backend& backend_;
-    const motion::Reference reference_;
+    const std::optional<motion::Reference> reference_;   // the walk's; none for another problem
     const Config config_;
     const std::chrono::steady_clock::time_point started_;
     std::uint32_t runs_ = 0;            // settings x trials

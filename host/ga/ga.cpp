@@ -117,14 +117,27 @@ std::vector<SettingSummary> summarize(const Result& result, const Config& config
     return summaries;
 }
 
-Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress) {
-    Engine engine(backend, reference, config);
+namespace {
+
+Result run_to_end(Engine& engine, const Progress& progress) {
     if (progress && engine.generation() == 0) progress(0, engine.running());
     while (!engine.done()) {
         engine.step();
         if (progress) progress(engine.generation(), engine.running());
     }
     return engine.result();
+}
+
+}  // namespace
+
+Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress) {
+    Engine engine(backend, reference, config);
+    return run_to_end(engine, progress);
+}
+
+Result run(Backend& backend, const Problem& problem, const Config& config, const Progress& progress) {
+    Engine engine(backend, problem, config);
+    return run_to_end(engine, progress);
 }
 
 }  // namespace pe::ga

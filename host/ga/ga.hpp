@@ -14,6 +14,8 @@
 
 namespace pe::ga {
 
+struct Problem;
+
 enum class Mating { two_point, uniform, blend };
 Mating parse_mating(const std::string& name);
 std::string to_string(Mating mating);
@@ -81,8 +83,9 @@ struct TrialResult {
     std::uint32_t steps = 0;                // clustered: the generations of its slowest cluster
     float cost = 0;                         // the best cost (clustered: the mean of its clusters' best costs)
     std::vector<float> cost_curve;          // the same, after the initial population and each generation
-    motion::Reference learned;              // the best chromosomes' motion, increments summed from the start pose
-    float motion_error = 0;                 // mean |learned - original| over every frame and transform
+    std::vector<float> best_genes;          // its best chromosome (clustered: its clusters' best, one after another)
+    motion::Reference learned;              // the walk: the best chromosomes' motion, increments summed from the start pose
+    float motion_error = 0;                 // the walk: mean |learned - original| over every frame and transform
     std::vector<float> motion_error_curve;  // Config::follow_motion_error: the same after initial + each generation
 };
 
@@ -112,8 +115,10 @@ std::vector<SettingSummary> summarize(const Result& result, const Config& config
 // Called after the initial population and after each generation: (generation, populations still running).
 using Progress = std::function<void(std::uint32_t, std::uint32_t)>;
 
-// A whole run: ga::Engine (ga/engine.hpp) stepped until it is done.
+// A whole run: ga::Engine (ga/engine.hpp) stepped until it is done, on the walk or on another problem
+// (ga/problem.hpp).
 Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress = {});
+Result run(Backend& backend, const Problem& problem, const Config& config, const Progress& progress = {});
 
 // The targets the layout measures chromosomes against: clustered, row f starts from the original pose of frame
 // f - 1 (the start pose for f = 0) and compares with frame f; whole motion, one row from the start pose.

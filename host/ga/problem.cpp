@@ -1,0 +1,45 @@
+#include "ga/problem.hpp"
+
+#include <cmath>
+
+#include "errors.hpp"
+
+namespace pe::ga {
+
+void Problem::validate() const {
+    if (!kernels) throw InputError("ga: the problem has no cost kernel");
+    if (genes == 0) throw InputError("ga: the problem's chromosomes need at least 1 gene (G = 0 given)");
+    if (!(gene_range > 0.0f) || !std::isfinite(gene_range)) {
+        throw InputError("ga: the gene range m must be a positive finite number, got " + std::to_string(gene_range));
+    }
+    for (float value : data) {
+        if (!std::isfinite(value)) throw InputError("ga: the problem's data holds a value that is not finite");
+    }
+}
+
+const std::vector<Benchmark>& benchmarks() {
+    static const std::vector<Benchmark> all = {
+        {"sphere", problems::sphere, 5.12f, 0.0f},
+        {"rastrigin", problems::rastrigin, 5.12f, 0.0f},
+        {"rosenbrock", problems::rosenbrock, 2.048f, 1.0f},
+        {"ackley", problems::ackley, 32.768f, 0.0f},
+    };
+    return all;
+}
+
+const Benchmark& benchmark(std::string_view name) {
+    std::string names;
+    for (const Benchmark& b : benchmarks()) {
+        if (b.name == name) return b;
+        names += (names.empty() ? "" : ", ") + std::string(b.name);
+    }
+    throw InputError("unknown problem '" + std::string(name) + "' (expected walk, " + names + ")");
+}
+
+Problem benchmark_problem(std::string_view name, std::uint32_t genes) {
+    const Benchmark& b = benchmark(name);
+    if (b.name == "rosenbrock" && genes < 2) throw InputError("ga: rosenbrock needs at least 2 genes");
+    return {&b.kernels(), genes, b.gene_range, {}};
+}
+
+}  // namespace pe::ga

@@ -1,0 +1,35 @@
+// A GA problem's cost kernel as both backends run it: compiled from one kernel header (kernels/problems/, or a
+// user's) by popengine_add_problem() (cmake/popengine_problem.cmake) into SPIR-V for the Vulkan backend and
+// into lane builds for the CPU backend.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace pe {
+
+namespace cpu_lanes {
+struct LaneKernels;
+}
+
+struct ProblemKernels {
+    const char* name;
+    std::span<const std::uint32_t> cost;      // shaders/cost.comp with this problem
+    std::span<const std::uint32_t> initial;   // shaders/ga_init.comp
+    std::span<const std::uint32_t> breed;     // shaders/ga_breed.comp
+    // The CPU backend's lane builds: AVX-512, AVX2, x86-64; cpu_lanes::lanes_for() picks one.
+    const cpu_lanes::LaneKernels* lanes[3];
+};
+
+namespace problems {
+// The built-in problems (kernels/problems/).
+const ProblemKernels& walk();
+const ProblemKernels& sphere();
+const ProblemKernels& rastrigin();
+const ProblemKernels& rosenbrock();
+const ProblemKernels& ackley();
+}  // namespace problems
+
+}  // namespace pe
