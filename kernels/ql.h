@@ -106,23 +106,39 @@ KERNEL_FN uint ql_greedy_action(QL_LEARNER_PARAM uint frame) {
     return best;
 }
 
-// One episode of Watkins Q(lambda) (Sutton & Barto, 1998, Figure 7.14), updating the learner's Q table.
+// Where an episode (or a roll-out) stands after some of its frames, so that it can go on in another call: a
+// Vulkan device whose loops are bounded (host/backends/vulkan_ql.cpp) runs one over several dispatches, keeping
+// this and the path in a buffer between them. The roll-out uses `learned` and keeps its error sum in `error_sum`.
+struct QlEpisodeState {
+    float learned;       // the value reached at the last frame run
+    uint action;         // the action chosen for the next frame
+    uint trace_first;    // the oldest frame whose trace is non-zero
+    float error_sum;     // the roll-out's sum of |learned - original| so far
+};
+
+// Frames [first, end) of one episode of Watkins Q(lambda) (Sutton & Barto, 1998, Figure 7.14), updating the
+// learner's Q table; at first = 0 the episode starts (state is set), otherwise state and QL_PATH(0..first-1) are
+// where frame first - 1 left them. Run in one call or in several, an episode takes the same steps.
 // The next action is chosen before the update; it is exploratory when its Q value is below the maximum (a random
 // draw that ties the greedy value is greedy), and then the traces are cut: the update of this step still uses
 // the old traces, later updates reach back no further than the next frame. An update also reaches back at most
 // `trace_reach` frames (ql_trace_reach): without a cut and without exploration the traces reach frame 0, and an
 // episode's walks take F(F+1)/2 steps.
-KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint transform, float epsilon, float alpha,
-                float gamma, float lambda, uint trace_reach) {
+KERNEL_FN void ql_episode_frames(QL_LEARNER_PARAM KERNEL_INOUT(QlEpisodeState) state, uvec2 key, uint episode,
+                                 uint character, uint transform, float epsilon, float alpha, float gamma, float lambda,
+                                 uint trace_reach, uint first, uint end) {
     float decay = gamma * lambda;
-    uvec4 block = ql_random_block(key, episode, 0u, character, transform, QL_FRAMES);
-    uint action = ql_epsilon_greedy(ql_greedy_action(QL_LEARNER_ARG 0u), ql_decision_words(block, 0u), epsilon,
-                                    QL_ACTIONS);
-    float learned = QL_START;
-    uint trace_first = 0u;   // the oldest frame whose trace is non-zero
-    for (uint f = 0u; f < QL_FRAMES; ++f) {
-        learned += QL_ACTION_VALUE(action);
-        QL_PRECISE float target = ql_reward(learned, QL_ORIGINAL(f));
+    // Frames 2j and 2j+1 share a block: the block of `first` is the one its decision for first + 1 reads.
+    uvec4 block = ql_random_block(key, episode, first, character, transform, QL_FRAMES);
+    if (first == 0u) {
+        state.action = ql_epsilon_greedy(ql_greedy_action(QL_LEARNER_ARG 0u), ql_decision_words(block, 0u), epsilon,
+                                         QL_ACTIONS);
+        state.learned = QL_START;
+        state.trace_first = 0u;
+    }
+    for (uint f = first; f < end; ++f) {
+        state.learned += QL_ACTION_VALUE(state.action);
+        QL_PRECISE float target = ql_reward(state.learned, QL_ORIGINAL(f));
         uint next_action = 0u;
         bool next_explores = false;
         uint next = f + 1u;
@@ -134,34 +150,51 @@ KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint charact
             next_explores = QL_Q(next, next_action) < best;
             target += gamma * best;
         }
-        QL_PATH(f) = action;
+        QL_PATH(f) = state.action;
         // Frames after f are untouched here, so `best` above stays the maximum the next step sees.
-        float step = alpha * (target - QL_Q(f, action));
+        float step = alpha * (target - QL_Q(f, state.action));
         float trace = 1.0f;
-        uint oldest = next > trace_reach ? max(trace_first, next - trace_reach) : trace_first;
+        uint oldest = next > trace_reach ? max(state.trace_first, next - trace_reach) : state.trace_first;
         for (uint k = next; k > oldest; --k) {
             uint s = k - 1u;
             QL_PRECISE float updated = QL_Q(s, QL_PATH(s)) + step * trace;
             QL_Q(s, QL_PATH(s)) = updated;
             trace *= decay;
         }
-        if (next_explores) trace_first = next;
-        action = next_action;
+        if (next_explores) state.trace_first = next;
+        state.action = next_action;
     }
 }
 
-// Rolls out the greedy policy from `start`, leaves its actions in QL_PATH and returns the sum over frames of
-// |learned - original|: this learner's share of the paper's Figure 8 error.
-KERNEL_FN float ql_greedy_rollout(QL_LEARNER_ONLY) {
-    float learned = QL_START;
-    float error_sum = 0.0f;
-    for (uint f = 0u; f < QL_FRAMES; ++f) {
+// A whole episode in one call.
+KERNEL_FN void ql_episode(QL_LEARNER_PARAM uvec2 key, uint episode, uint character, uint transform, float epsilon, float alpha,
+                float gamma, float lambda, uint trace_reach) {
+    QlEpisodeState state;
+    ql_episode_frames(QL_LEARNER_ARG state, key, episode, character, transform, epsilon, alpha, gamma, lambda, trace_reach,
+                      0u, QL_FRAMES);
+}
+
+// Frames [first, end) of the greedy policy's roll-out from `start`, leaving its actions in QL_PATH and adding
+// |learned - original| to state.error_sum; at first = 0 the roll-out starts.
+KERNEL_FN void ql_rollout_frames(QL_LEARNER_PARAM KERNEL_INOUT(QlEpisodeState) state, uint first, uint end) {
+    if (first == 0u) {
+        state.learned = QL_START;
+        state.error_sum = 0.0f;
+    }
+    for (uint f = first; f < end; ++f) {
         uint action = ql_greedy_action(QL_LEARNER_ARG f);
         QL_PATH(f) = action;
-        learned += QL_ACTION_VALUE(action);
-        error_sum += abs(learned - QL_ORIGINAL(f));
+        state.learned += QL_ACTION_VALUE(action);
+        state.error_sum += abs(state.learned - QL_ORIGINAL(f));
     }
-    return error_sum;
+}
+
+// The whole roll-out; returns the sum over frames of |learned - original|: this learner's share of the paper's
+// Figure 8 error.
+KERNEL_FN float ql_greedy_rollout(QL_LEARNER_ONLY) {
+    QlEpisodeState state;
+    ql_rollout_frames(QL_LEARNER_ARG state, 0u, QL_FRAMES);
+    return state.error_sum;
 }
 
 #ifdef __cplusplus

@@ -12,8 +12,13 @@ layout(constant_id = 1) const uint FRAMES = 25u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint MAX_ACTIONS = 40u;
 
-const uint ZERO_TABLES = 1u;     // the first slice of a run that is given no tables starts from Q = 0
-const uint ROLL_OUT = 2u;        // the last slice of an iteration records the greedy policy and its error
+// A run given no tables starts from Q = 0: dispatches with this flag only zero rows [first_frame, end_frame).
+const uint ZERO_ROWS = 1u;
+
+// A slice runs the positions (step, frame) from (first_step, first_frame) up to (end_step, end_frame) of one
+// iteration: steps 0..steps-1 are its episodes, step `steps` its greedy roll-out, whose end, (steps + 1, 0),
+// records the policy and its error. A slice that starts or ends inside an episode or the roll-out finds or leaves
+// the learner's QlEpisodeState and path in `states`.
 
 // Problem: start[TRANSFORMS], then original[FRAMES][TRANSFORMS], then action_value[TRANSFORMS][MAX_ACTIONS].
 layout(std430, binding = 0) readonly buffer Problem { float problem[]; };
@@ -21,6 +26,7 @@ layout(std430, binding = 1) readonly buffer ActionCounts { uint action_count[]; 
 layout(std430, binding = 2) buffer Tables { float tables[]; };                // [workgroup][frame][action][lane]
 layout(std430, binding = 3) writeonly buffer Errors { float errors[]; };      // [iteration][transform][character]
 layout(std430, binding = 4) writeonly buffer Policies { uint policies[]; };   // [character][transform][frame]
+layout(std430, binding = 5) buffer States { uint states[]; };   // [character][transform][4 + FRAMES], where split
 
 layout(push_constant) uniform Push {
     uint key_low;
@@ -29,8 +35,10 @@ layout(push_constant) uniform Push {
     uint characters;        // in this chunk
     uint iteration;
     uint steps;             // episodes per iteration
-    uint first_step;        // of this slice, within the iteration
-    uint episodes;          // in this slice
+    uint first_step;        // where this slice starts and ends within the iteration (see above)
+    uint first_frame;
+    uint end_step;
+    uint end_frame;
     float alpha;
     float gamma;
     float lambda;
@@ -58,6 +66,26 @@ uint path[FRAMES];
 #define QL_PRECISE precise
 #include "ql.h"
 
+const uint STATE_WORDS = 4u + FRAMES;
+
+void load_state(uint learner, uint frames, out QlEpisodeState state) {
+    uint base = learner * STATE_WORDS;
+    state.learned = uintBitsToFloat(states[base]);
+    state.action = states[base + 1u];
+    state.trace_first = states[base + 2u];
+    state.error_sum = uintBitsToFloat(states[base + 3u]);
+    for (uint f = 0u; f < frames; ++f) path[f] = states[base + 4u + f];
+}
+
+void save_state(uint learner, uint frames, QlEpisodeState state) {
+    uint base = learner * STATE_WORDS;
+    states[base] = floatBitsToUint(state.learned);
+    states[base + 1u] = state.action;
+    states[base + 2u] = state.trace_first;
+    states[base + 3u] = floatBitsToUint(state.error_sum);
+    for (uint f = 0u; f < frames; ++f) states[base + 4u + f] = path[f];
+}
+
 void main() {
     uint blocks_per_transform = (push.characters + gl_WorkGroupSize.x - 1u) / gl_WorkGroupSize.x;
     transform = gl_WorkGroupID.x / blocks_per_transform;
@@ -66,20 +94,33 @@ void main() {
     if (character >= push.characters) return;
     actions = action_count[transform];
     table_base = gl_WorkGroupID.x * FRAMES * MAX_ACTIONS * gl_WorkGroupSize.x + lane;
+    uint learner = character * TRANSFORMS + transform;
 
-    if ((push.flags & ZERO_TABLES) != 0u) {
-        for (uint s = 0u; s < FRAMES; ++s)
+    if ((push.flags & ZERO_ROWS) != 0u) {
+        for (uint s = push.first_frame; s < push.end_frame; ++s)
             for (uint a = 0u; a < actions; ++a) QL_Q(s, a) = 0.0;
+        return;
     }
     uvec2 key = uvec2(push.key_low, push.key_high);
-    for (uint e = 0u; e < push.episodes; ++e) {
-        ql_episode(key, push.iteration * push.steps + push.first_step + e, push.first_character + character, transform,
-                   push.epsilon, push.alpha, push.gamma, push.lambda, push.trace_reach);
+    uint step = push.first_step;
+    uint frame = push.first_frame;
+    QlEpisodeState state;
+    if (frame != 0u) load_state(learner, frame, state);
+    while (step < push.end_step || (step == push.end_step && frame < push.end_frame)) {
+        uint stop = step == push.end_step ? push.end_frame : FRAMES;
+        if (step < push.steps) {
+            ql_episode_frames(state, key, push.iteration * push.steps + step, push.first_character + character, transform,
+                              push.epsilon, push.alpha, push.gamma, push.lambda, push.trace_reach, frame, stop);
+        } else {
+            ql_rollout_frames(state, frame, stop);
+        }
+        frame = stop == FRAMES ? 0u : stop;
+        step += stop == FRAMES ? 1u : 0u;
     }
-    if ((push.flags & ROLL_OUT) != 0u) {
+    if (frame != 0u) save_state(learner, frame, state);
+    if (step == push.steps + 1u) {
         uint row = (push.iteration - push.first_iteration) * TRANSFORMS + transform;
-        errors[row * push.characters + character] = ql_greedy_rollout();
-        uint learner = character * TRANSFORMS + transform;
+        errors[row * push.characters + character] = state.error_sum;
         for (uint f = 0u; f < FRAMES; ++f) policies[learner * FRAMES + f] = path[f];
     }
 }

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -15,7 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* kQuick = "--backend cpu --mi 5 --population 16 --ql-characters 4 --ql-iterations 3 --ql-steps 5";
+const char* kQuick = "--backend cpu --mi 5 --population 16 --runs 4 --ql-iterations 3 --ql-steps 5";
 
 TEST(CliLearn, WritesTheWholeResultsFolder) {
     pe::test::TemporaryFolder folder("learn_results");
@@ -82,8 +83,8 @@ TEST(CliGa, PrintsThePapersTableAndWritesJson) {
     for (const nlohmann::json& trial : parsed.at("trials")) EXPECT_EQ(trial.at("cost_curve").size(), 4u) << trial;
 }
 
-// summary.json's GA curve and error_per_iteration.csv's hold the same floats: the JSON's must read back to
-// exactly the float the CSV (9 significant digits, enough for any float) holds.
+// summary.json's GA curve (the best trial at each generation) and error_per_iteration.csv's hold the same floats:
+// the JSON's must read back to exactly the float the CSV (9 significant digits, enough for any float) holds.
 TEST(CliLearn, SummaryJsonNumbersReadBackExactly) {
     pe::test::TemporaryFolder folder("learn_json");
     const fs::path out = folder.path() / "results";
@@ -91,13 +92,13 @@ TEST(CliLearn, SummaryJsonNumbersReadBackExactly) {
     const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
     EXPECT_EQ(summary.at("frames"), 25);
     EXPECT_EQ(summary.at("ga").at("population"), 16);
-    const nlohmann::json& curve = summary.at("ga").at("motion_error_curve");
+    const nlohmann::json& curve = summary.at("ga").at("error_curve_best");
     std::ifstream csv(out / "error_per_iteration.csv");
     std::string line;
     std::getline(csv, line);   // the header
     for (std::size_t i = 0; i < curve.size(); ++i) {
         ASSERT_TRUE(std::getline(csv, line));
-        const std::string after_iteration = line.substr(line.find(',') + 1);   // ga_motion_error,ql...
+        const std::string after_iteration = line.substr(line.find(',') + 1);   // ga_error_best,ga_error_mean,...
         EXPECT_EQ(float(curve[i].get<double>()), std::strtof(after_iteration.c_str(), nullptr)) << "iteration " << i;
     }
 }
@@ -205,6 +206,86 @@ TEST(CliLearn, PreviewAnimatesEveryFrameOfTheThreeClipsOverOneCycle) {
     }
     EXPECT_EQ(animations, 3u * 25u);
     EXPECT_EQ(svg.find("NaN"), std::string::npos);
+}
+
+// The fair table: both controllers as many runs, each one's best and mean, the budget in error terms, and
+// Figure 8's sum as the mean x frames x channels.
+TEST(CliLearn, BothControllersRunAsManyRunsAndReportBestAndMean) {
+    pe::test::TemporaryFolder folder("learn_fair");
+    const fs::path out = folder.path() / "results";
+    const pe::test::CommandResult run = pe::test::run_cli(std::string("learn ") + kQuick + " --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    EXPECT_NE(run.output.find("controller, 4 runs each"), std::string::npos) << run.output;
+    const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    for (const char* controller : {"ga", "ql"}) {
+        const nlohmann::json& c = summary.at(controller);
+        const std::vector<double> errors = c.at("final_errors").get<std::vector<double>>();
+        ASSERT_EQ(errors.size(), 4u) << controller;
+        EXPECT_EQ(c.at("motion_error_best").get<double>(), *std::min_element(errors.begin(), errors.end())) << controller;
+        EXPECT_NEAR(c.at("motion_error_mean").get<double>(), (errors[0] + errors[1] + errors[2] + errors[3]) / 4, 1e-9);
+        EXPECT_GT(c.at("budget_error_terms_per_run").get<double>(), 0) << controller;
+    }
+    // QL: 3 iterations x 5 steps x 25 frames x 6 channels rewards per character.
+    EXPECT_EQ(summary.at("ql").at("budget_error_terms_per_run").get<double>(), 3 * 5 * 25 * 6);
+    std::ifstream csv(out / "error_per_iteration.csv");
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line, "iteration,ga_error_best,ga_error_mean,ql_error_best,ql_error_mean,ga_sum_best,ga_sum_mean,"
+                    "ql_sum_best,ql_sum_mean");
+    std::getline(csv, line);   // iteration 0: the GA's initial population, no QL measurement
+    std::getline(csv, line);   // iteration 1
+    std::vector<double> cells;
+    std::stringstream fields(line);
+    for (std::string field; std::getline(fields, field, ',');) cells.push_back(std::stod(field));
+    ASSERT_EQ(cells.size(), 9u) << line;
+    for (std::size_t k = 1; k <= 4; ++k) EXPECT_NEAR(cells[k + 4], cells[k] * 25 * 6, 1e-6 * cells[k + 4]) << line;
+    EXPECT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --trials 3 --out " + out.string()).exit_code, 2);
+}
+
+// The loop closes: in the written BVHs, each learned channel's step from the last frame back to the first (plus
+// the stride for the forward translation, taken from the input file's own rows) is at most the reference
+// cycle's largest frame-to-frame step of that channel, read from the written reference_cycle.bvh.
+void expect_loops(const fs::path& input, const fs::path& out) {
+    const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    const std::vector<std::string> channels = summary.at("channels").get<std::vector<std::string>>();
+    EXPECT_EQ(summary.at("loop_closure").at("carried"), nlohmann::json({true, false, false, false, false, false}));
+    const pe::motion::Clip original = pe::motion::read_bvh_file(input.string());
+    const pe::motion::Clip reference = pe::motion::read_bvh_file((out / "reference_cycle.bvh").string());
+    const int start_row = summary.at("cycle").at("start_row").get<int>(), end_row = summary.at("cycle").at("end_row").get<int>();
+    for (const char* name : {"ga_learned.bvh", "ql_learned.bvh"}) {
+        const pe::motion::Clip learned = pe::motion::read_bvh_file((out / name).string());
+        ASSERT_EQ(learned.frame_count, 25u);
+        for (std::size_t t = 0; t < channels.size(); ++t) {
+            const std::string joint = channels[t].substr(0, channels[t].find('.'));
+            const std::string channel = channels[t].substr(channels[t].find('.') + 1);
+            const int column = reference.channel_index(joint, channel);
+            ASSERT_GE(column, 0) << channels[t];
+            float normal = 0;
+            for (std::uint32_t row = 1; row < reference.frame_count; ++row)
+                normal = std::max(normal, std::abs(reference.value(row, column) - reference.value(row - 1, column)));
+            const float stride = t == 0 ? original.value(end_row, column) - original.value(start_row, column) : 0.0f;
+            const float seam = learned.value(0, column) + stride - learned.value(24, column);
+            EXPECT_LE(std::abs(seam), normal) << name << " " << channels[t];
+        }
+    }
+}
+
+TEST(CliLearn, TheLearnedClipsLoopOnTheBundledWalk) {
+    pe::test::TemporaryFolder folder("learn_loop");
+    const fs::path out = folder.path() / "results";
+    ASSERT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --out " + out.string()).exit_code, 0);
+    expect_loops(fs::path(POPENGINE_DATA_DIR) / "cmu_07_01_walk.bvh", out);
+}
+
+TEST(CliLearn, TheLearnedClipsLoopOnAGeneratedSkeleton) {
+    pe::test::TemporaryFolder folder("learn_loop_generated");
+    const fs::path bvh = folder.path() / "walk.bvh";
+    pe::motion::write_bvh_file(bvh.string(), pe::test::z_up(pe::test::six_channels_per_joint(pe::test::renamed(
+                                                 pe::test::without_row_0(pe::test::across_180(pe::test::bundled_walk_file(), "LeftUpLeg")),
+                                                 pe::test::mixamo_name))));
+    const fs::path out = folder.path() / "results";
+    ASSERT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --bvh " + bvh.string() + " --out " + out.string()).exit_code, 0);
+    expect_loops(bvh, out);
 }
 
 }  // namespace

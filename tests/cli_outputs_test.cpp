@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using pe::test::run_cli;
 
-const std::string kQuickLearn = "learn --backend cpu --mi 3 --population 16 --ql-characters 4 --ql-iterations 2 --ql-steps 3";
+const std::string kQuickLearn = "learn --backend cpu --mi 3 --population 16 --runs 4 --ql-iterations 2 --ql-steps 3";
 const std::string kQuickGa = "ga --backend cpu --mi 2 --population 8";
 const std::string kWalk = std::string(POPENGINE_DATA_DIR) + "/cmu_07_01_walk.bvh";
 

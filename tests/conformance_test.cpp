@@ -251,6 +251,8 @@ struct QlCase {
     std::string name;
     std::uint32_t frames, transforms, max_actions, characters, iterations, steps;
     float trace_cut = 0.0f;
+    // Every transformation has max_actions actions, so a learner's loops are as long as the shape allows.
+    bool every_action = false;
 };
 
 void PrintTo(const QlCase& c, std::ostream* out) { *out << c.name; }
@@ -268,7 +270,7 @@ pe::QlProblem ql_problem_for(const QlCase& c) {
         for (std::uint32_t t = 0; t < c.transforms; ++t)
             problem.original.push_back((f ? problem.original[(f - 1) * c.transforms + t] : problem.start[t]) + step(rng));
     for (std::uint32_t t = 0; t < c.transforms; ++t) {
-        const std::uint32_t count = 2 + t % (c.max_actions - 1);
+        const std::uint32_t count = c.every_action ? c.max_actions : 2 + t % (c.max_actions - 1);
         problem.action_counts.push_back(count);
         for (std::uint32_t a = 0; a < c.max_actions; ++a) {
             problem.action_values.push_back(a < count ? -2.0f + 4.0f * float(a) / float(count - 1) : 0.0f);
@@ -307,7 +309,13 @@ TEST_P(QlConformance, VulkanMatchesCpu) {
 INSTANTIATE_TEST_SUITE_P(Table, QlConformance,
                          testing::Values(QlCase{"ql_F25_T6_A11_B9", 25, 6, 11, 9, 3, 5},
                                          QlCase{"ql_F40_T2_A40_B17", 40, 2, 40, 17, 2, 4},
-                                         QlCase{"ql_trace_cut_F60_T3_A5_B8", 60, 3, 5, 8, 2, 3, 1e-3f}),
+                                         QlCase{"ql_trace_cut_F60_T3_A5_B8", 60, 3, 5, 8, 2, 3, 1e-3f},
+                                         // One episode loops F + F x (A - 1) + F(F + 1)/2 = 71,570 times, past
+                                         // lavapipe's 65,535: each runs over two dispatches.
+                                         QlCase{"ql_split_episodes_F340_T2_A40_B9", 340, 2, 40, 9, 2, 2, 0.0f, true},
+                                         // The roll-out alone loops 1600 x 40 = 64,000 times (with the policy's
+                                         // 1600 more, past the limit), and so does zeroing the tables.
+                                         QlCase{"ql_split_rollout_F1600_T1_A40_B8", 1600, 1, 40, 8, 1, 1, 1e-3f, true}),
                          [](const testing::TestParamInfo<QlCase>& info) { return info.param.name; });
 
 }  // namespace

@@ -320,9 +320,9 @@ TEST(Ql, BadInputIsRefusedBeforeAnyWork) {
     Config over_device;   // 24 KB of Q tables per character
     over_device.characters = std::uint32_t(vulkan->limits().memory_bytes / 24000 + 1);
     EXPECT_THROW(pe::ql::run(*vulkan, walk, over_device), pe::ResourceError);
-    Config long_episode;
-    long_episode.rotation_actions = 5000;   // one episode outgrows a dispatch's loop budget
-    EXPECT_THROW(pe::ql::run(*vulkan, walk, long_episode), pe::ResourceError);
+    Config long_frame;   // longer episodes are split over dispatches, but one frame's greedy scan is not
+    long_frame.rotation_actions = 70000;
+    EXPECT_THROW(pe::ql::run(*vulkan, walk, long_frame), pe::ResourceError);
 }
 
 }  // namespace

@@ -4,11 +4,14 @@
 // Why the run is sliced into several dispatches: llvmpipe (lavapipe) ends every shader invocation's loops after
 // 65535 loop iterations in total (LP_MAX_TGSI_LOOP_ITERATIONS, "shared between every loop in a shader"), silently:
 // the invocation just stops learning. A 20 x 40-episode run of a 40-action learner takes ~10^6. So each dispatch
-// runs as many episodes as fit a budget below that limit, the Q tables stay in device memory between dispatches,
-// and a barrier orders them. On other devices the slices only bound each dispatch's duration.
+// runs as many frames of the iteration's episodes and roll-out as fit a budget below that limit, the Q tables stay
+// in device memory between dispatches, and a barrier orders them. Where one episode is longer than the budget (a
+// few hundred frames) a dispatch ends inside it, and the learner's place in it (kernels/ql.h: QlEpisodeState and
+// the path so far) waits in a buffer for the next. On other devices the slices only bound each dispatch's duration.
 #include <algorithm>
 #include <chrono>
 #include <string>
+#include <vector>
 
 #include "errors.hpp"
 #include "backends/ql_learners.hpp"
@@ -26,25 +29,43 @@ namespace {
 struct Push {
     std::uint32_t key_low, key_high;
     std::uint32_t first_character, characters;
-    std::uint32_t iteration, steps, first_step, episodes;
+    std::uint32_t iteration, steps, first_step, first_frame, end_step, end_frame;
     float alpha, gamma, lambda, epsilon;
     std::uint32_t flags;
     std::uint32_t trace_reach, first_iteration;
 };
-const std::uint32_t kZeroTables = 1, kRollOut = 2;
+const std::uint32_t kZeroRows = 1;
 
-const vk::Shader kShader{"ql.comp", spirv::ql, 5, sizeof(Push)};
+const vk::Shader kShader{"ql.comp", spirv::ql, 6, sizeof(Push)};
 
 // Loop iterations one invocation may spend in a dispatch: lavapipe's 65535, less a margin.
 const std::uint64_t kLoopBudget = 60000;
 
+// A place in an iteration: steps 0..steps-1 are its episodes, step `steps` its roll-out (shaders/ql.comp).
+struct Position {
+    std::uint32_t step = 0, frame = 0;
+    bool operator==(const Position&) const = default;
+};
+
+// One dispatch's share of an iteration: positions [first, end).
+struct Slice {
+    Position first, end;
+};
+
+// A dispatch that zeroes the tables' rows (frames) [first, end) before a run that is given no tables.
+struct RowRange {
+    std::uint32_t first = 0, end = 0;
+};
+
 // How a batch is cut: `lanes` learners (characters of one transformation) per workgroup; chunks of characters small
-// enough for every binding and the workgroup count; slices of at most `episodes_per_slice` episodes.
+// enough for every binding and the workgroup count; each iteration into slices that fit the loop budget.
 struct Plan {
     std::uint32_t lanes = 0;
     std::uint32_t chunk_characters = 0;
-    std::uint32_t episodes_per_slice = 0;
     std::uint32_t trace_reach = 0;
+    std::vector<RowRange> zeroing;   // empty where the run is given its tables
+    std::vector<Slice> slices;       // of every iteration
+    bool splits_episodes = false;    // a slice ends inside an episode or roll-out: states are kept
 };
 
 std::uint64_t workgroups(const QlProblem& problem, std::uint64_t characters, std::uint32_t lanes) {
@@ -59,27 +80,84 @@ std::uint64_t error_bytes(const QlProblem& problem, const QlSchedule& schedule, 
 std::uint64_t policy_bytes(const QlProblem& problem, std::uint64_t characters) {
     return characters * problem.transforms * problem.frames * 4;
 }
+// shaders/ql.comp's States: a QlEpisodeState and the path per learner, where episodes are split.
+std::uint64_t state_bytes(const QlProblem& problem, std::uint64_t characters, bool splits) {
+    return splits ? characters * problem.transforms * (4 + problem.frames) * 4 : 16;
+}
 
-// Upper bounds of the loop iterations of shaders/ql.comp and kernels/ql.h, per invocation.
-std::uint32_t episodes_per_slice(const QlProblem& problem, const QlSchedule& schedule, std::uint64_t trace_reach) {
-    const std::uint64_t frames = problem.frames, actions = problem.max_actions;
-    const std::uint64_t scans = frames * actions;                 // a greedy action per frame
-    // Frame f's update walks back min(f + 1, trace_reach) frames.
-    const std::uint64_t walks = trace_reach * (trace_reach + 1) / 2 + (frames - trace_reach) * trace_reach;
-    const std::uint64_t episode = 1 + frames + scans + walks;
-    const std::uint64_t fixed = (scans + frames) + (frames + scans + frames);   // zeroing; roll-out and policy
-    if (fixed + episode > kLoopBudget) {
-        throw ResourceError("ql: one episode of " + std::to_string(frames) + " frames x " + std::to_string(actions) +
-                            " actions exceeds the " + std::to_string(kLoopBudget) +
+// Upper bounds of the loop iterations shaders/ql.comp and kernels/ql.h spend per invocation.
+class LoopCost {
+public:
+    LoopCost(const QlProblem& problem, std::uint32_t trace_reach)
+        : frames_(problem.frames), actions_(problem.max_actions), reach_(trace_reach) {
+        for (std::uint32_t f = 0; f < frames_; ++f) episode_ += frame(f);
+    }
+    // Frame f of an episode: its loop turn, the greedy scan of the next frame and the trace walk (min(f + 1,
+    // reach) frames), plus at frame 0 the first greedy scan and the slice's loop turn for the episode.
+    std::uint64_t frame(std::uint32_t f) const {
+        return 1 + actions_ + std::min<std::uint64_t>(f + 1, reach_) + (f == 0 ? 1 + actions_ : 0);
+    }
+    std::uint64_t rollout_frame(std::uint32_t f) const { return 1 + actions_ + (f == 0 ? 1 : 0); }
+    std::uint64_t largest_frame() const { return std::max({frame(0), frame(frames_ - 1), rollout_frame(0)}); }
+    std::uint64_t episode() const { return episode_; }
+    std::uint64_t rollout() const { return std::uint64_t(frames_) * (1 + actions_) + 1; }
+    // Every slice: loading and saving a state's path, writing the policy, the last loop test.
+    std::uint64_t overhead() const { return 3 * std::uint64_t(frames_) + 1; }
+    std::uint64_t zero_row() const { return 1 + actions_; }
+
+private:
+    std::uint64_t frames_, actions_, reach_, episode_ = 0;
+};
+
+// An iteration cut into slices of at most kLoopBudget loop iterations: whole episodes where they fit, else frame
+// by frame. Throws ResourceError where not even one frame fits a slice.
+std::vector<Slice> slices_of_iteration(const LoopCost& cost, const QlProblem& problem, std::uint32_t steps) {
+    const std::uint32_t frames = problem.frames;
+    if (cost.overhead() + cost.largest_frame() > kLoopBudget) {
+        throw ResourceError("ql: one frame of " + std::to_string(frames) + " frames x " +
+                            std::to_string(problem.max_actions) + " actions exceeds the " + std::to_string(kLoopBudget) +
                             " loop iterations a dispatch may run (lavapipe ends longer loops)");
     }
-    return std::uint32_t(std::min<std::uint64_t>((kLoopBudget - fixed) / episode, schedule.steps));
+    const std::uint64_t budget = kLoopBudget - cost.overhead();
+    std::vector<Slice> slices;
+    const Position end{steps + 1, 0};
+    Position at;
+    while (!(at == end)) {
+        Slice slice{at, at};
+        std::uint64_t used = 0;
+        while (!(at == end)) {
+            if (at.frame == 0 && at.step < steps && used + cost.episode() <= budget) {
+                const std::uint64_t episodes = std::min<std::uint64_t>((budget - used) / cost.episode(), steps - at.step);
+                at.step += std::uint32_t(episodes);
+                used += episodes * cost.episode();
+                continue;
+            }
+            if (at.frame == 0 && at.step == steps && used + cost.rollout() <= budget) {
+                at = end;
+                break;
+            }
+            const std::uint64_t next = at.step < steps ? cost.frame(at.frame) : cost.rollout_frame(at.frame);
+            if (used + next > budget) break;
+            used += next;
+            at = at.frame + 1 == frames ? Position{at.step + 1, 0} : Position{at.step, at.frame + 1};
+        }
+        slice.end = at;
+        slices.push_back(slice);
+    }
+    return slices;
 }
 
 Plan plan_for(const vk::DeviceInfo& info, const QlProblem& problem, const QlSchedule& schedule) {
     Plan plan;
     plan.trace_reach = kernel::ql_trace_reach(schedule.gamma * schedule.lambda, schedule.trace_cut, problem.frames);
-    plan.episodes_per_slice = episodes_per_slice(problem, schedule, plan.trace_reach);
+    const LoopCost cost(problem, plan.trace_reach);
+    plan.slices = slices_of_iteration(cost, problem, schedule.steps);
+    for (const Slice& slice : plan.slices) plan.splits_episodes |= slice.end.frame != 0;
+    if (schedule.start_q_tables.empty()) {
+        const std::uint32_t rows = std::uint32_t((kLoopBudget - 1) / (cost.zero_row() + 1));
+        for (std::uint32_t first = 0; first < problem.frames; first += rows)
+            plan.zeroing.push_back({first, std::min(first + rows, problem.frames)});
+    }
     // One subgroup per workgroup: its lanes read one frame's actions of their tables as consecutive addresses.
     plan.lanes = std::clamp<std::uint32_t>(info.subgroup_size ? info.subgroup_size : 8, 1, 64);
     plan.lanes = std::min(plan.lanes, info.max_workgroup_invocations);
@@ -90,6 +168,7 @@ Plan plan_for(const vk::DeviceInfo& info, const QlProblem& problem, const QlSche
     chunk = std::min<std::uint64_t>(chunk, range / table_bytes(problem, plan.lanes, plan.lanes) * plan.lanes);
     chunk = std::min<std::uint64_t>(chunk, range / error_bytes(problem, schedule, 1));
     chunk = std::min<std::uint64_t>(chunk, range / policy_bytes(problem, 1));
+    if (plan.splits_episodes) chunk = std::min<std::uint64_t>(chunk, range / state_bytes(problem, 1, true));
     if (chunk < schedule.characters) chunk -= chunk % plan.lanes;
     if (chunk == 0) {
         throw ResourceError("ql: not one workgroup of characters fits the device's binding limit of " +
@@ -102,7 +181,7 @@ Plan plan_for(const vk::DeviceInfo& info, const QlProblem& problem, const QlSche
     for (std::uint64_t first = 0; first < schedule.characters; first += chunk) {
         const std::uint64_t characters = std::min<std::uint64_t>(chunk, schedule.characters - first);
         device_bytes += table_bytes(problem, characters, plan.lanes) + error_bytes(problem, schedule, characters) +
-                        policy_bytes(problem, characters);
+                        policy_bytes(problem, characters) + state_bytes(problem, characters, plan.splits_episodes);
     }
     if (device_bytes > info.device_local_bytes) {
         throw ResourceError("ql: " + std::to_string(schedule.characters) + " characters need " +
@@ -114,7 +193,7 @@ Plan plan_for(const vk::DeviceInfo& info, const QlProblem& problem, const QlSche
 
 struct Chunk {
     std::uint32_t first_character = 0, characters = 0;
-    vk::Buffer tables, errors, policies;
+    vk::Buffer tables, errors, policies, states;
 };
 
 // The problem on the device: start, original and action values as floats in one buffer, the counts in another.
@@ -144,31 +223,51 @@ std::vector<Chunk> allocate_chunks(vk::Context& context, const Plan& plan, const
                                   schedule.keep_q_tables ? vk::MemoryUse::readback : vk::MemoryUse::device);
         chunk.errors = vk::Buffer(context, error_bytes(problem, schedule, chunk.characters), vk::MemoryUse::readback);
         chunk.policies = vk::Buffer(context, policy_bytes(problem, chunk.characters), vk::MemoryUse::readback);
+        chunk.states = vk::Buffer(context, state_bytes(problem, chunk.characters, plan.splits_episodes), vk::MemoryUse::device);
     }
     return chunks;
 }
 
-// Every slice of every iteration, each over every chunk, a barrier between slices.
+// One dispatch over every chunk.
+void dispatch_chunks(vk::Sequence& sequence, const vk::Pipeline& pipeline, const Plan& plan, const QlProblem& problem,
+                     const DeviceProblem& device, const std::vector<Chunk>& chunks, Push push) {
+    for (const Chunk& chunk : chunks) {
+        push.first_character = chunk.first_character;
+        push.characters = chunk.characters;
+        const vk::BufferRange bindings[] = {{&device.floats}, {&device.counts}, {&chunk.tables},
+                                            {&chunk.errors},  {&chunk.policies}, {&chunk.states}};
+        sequence.dispatch(pipeline, bindings, &push, std::uint32_t(workgroups(problem, chunk.characters, plan.lanes)));
+    }
+}
+
+// The zeroing, then every slice of every iteration, a barrier before each but the first.
 void record_learning(vk::Sequence& sequence, const vk::Pipeline& pipeline, const Plan& plan, const QlProblem& problem,
                      const QlSchedule& schedule, const DeviceProblem& device, const std::vector<Chunk>& chunks) {
+    Push push{.key_low = std::uint32_t(schedule.seed), .key_high = std::uint32_t(schedule.seed >> 32),
+              .steps = schedule.steps, .alpha = schedule.alpha, .gamma = schedule.gamma, .lambda = schedule.lambda,
+              .trace_reach = plan.trace_reach, .first_iteration = schedule.first_iteration};
+    bool first = true;
+    const auto next_dispatch = [&](const Push& filled) {
+        if (!first) sequence.barrier();
+        first = false;
+        dispatch_chunks(sequence, pipeline, plan, problem, device, chunks, filled);
+    };
+    for (const RowRange& rows : plan.zeroing) {
+        Push zero = push;
+        zero.first_frame = rows.first;
+        zero.end_frame = rows.end;
+        zero.flags = kZeroRows;
+        next_dispatch(zero);
+    }
     for (std::uint32_t i = schedule.first_iteration; i < schedule.end_iteration; ++i) {
-        const float epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
-        for (std::uint32_t first_step = 0; first_step < schedule.steps; first_step += plan.episodes_per_slice) {
-            const std::uint32_t episodes = std::min(plan.episodes_per_slice, schedule.steps - first_step);
-            const bool first_slice = i == schedule.first_iteration && first_step == 0;
-            const std::uint32_t flags = (first_slice && schedule.start_q_tables.empty() ? kZeroTables : 0) |
-                                        (first_step + episodes == schedule.steps ? kRollOut : 0);
-            if (!first_slice) sequence.barrier();
-            for (const Chunk& chunk : chunks) {
-                const Push push{std::uint32_t(schedule.seed), std::uint32_t(schedule.seed >> 32), chunk.first_character,
-                                chunk.characters, i, schedule.steps, first_step, episodes,
-                                schedule.alpha, schedule.gamma, schedule.lambda, epsilon, flags,
-                                plan.trace_reach, schedule.first_iteration};
-                const vk::BufferRange bindings[] = {{&device.floats}, {&device.counts}, {&chunk.tables},
-                                                    {&chunk.errors}, {&chunk.policies}};
-                sequence.dispatch(pipeline, bindings, &push,
-                                  std::uint32_t(workgroups(problem, chunk.characters, plan.lanes)));
-            }
+        push.iteration = i;
+        push.epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
+        for (const Slice& slice : plan.slices) {
+            push.first_step = slice.first.step;
+            push.first_frame = slice.first.frame;
+            push.end_step = slice.end.step;
+            push.end_frame = slice.end.frame;
+            next_dispatch(push);
         }
     }
 }

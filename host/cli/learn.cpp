@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <numeric>
 #include <sstream>
 
 #include "backend.hpp"
@@ -18,6 +19,7 @@
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bvh.hpp"
+#include "motion/loop.hpp"
 #include "ql/ql.hpp"
 #include "report/svg.hpp"
 
@@ -56,11 +58,185 @@ double mean_abs_difference(const motion::Reference& a, const motion::Reference& 
 std::vector<Flag> learn_flags() {
     using Kind = Flag::Kind;
     return {
-        {"ql-characters", Kind::integer, "100", "QL: characters learning at once (the best one is reported)", 1, 1e8},
+        {"runs", Kind::integer, "25", "independent runs of each controller: GA trials and QL characters (the best and the mean are reported)", 1, 1e6},
         {"ql-iterations", Kind::integer, "20", "QL: iterations (the paper: 20)", 1, 1e6},
         {"ql-steps", Kind::integer, "40", "QL: steps per iteration (the paper: 20 or 40)", 1, 1e6},
         {"out", Kind::text, "results", "the results folder, replaced whole when the run succeeds (only a new, empty or earlier results folder)"},
     };
+}
+
+// What one controller's runs did, as the table, the Figure 8 files and summary.json report it. The budget is
+// counted in error terms: one |learned - original| of one channel at one frame, what a GA cost and a QL reward
+// are made of, so the two controllers' work compares however each spends it.
+struct Outcome {
+    std::string label;
+    std::uint32_t iterations = 0;        // GA: generations of the slowest trial; QL: iterations
+    std::vector<double> final_errors;    // per run: mean |learned - original|
+    std::uint32_t best_run = 0;          // the lowest final error, first on ties
+    double terms_per_run = 0;
+    std::string budget;                  // how terms_per_run is counted
+    double seconds = 0;
+    // Per iteration (the GA: 0 = the initial population; QL: 0 has no measurement, NaN): the lowest and the mean
+    // error over the runs.
+    std::vector<double> curve_best, curve_mean;
+
+    double best() const { return final_errors[best_run]; }
+    double mean() const { return std::accumulate(final_errors.begin(), final_errors.end(), 0.0) / double(final_errors.size()); }
+};
+
+std::uint32_t lowest(const std::vector<double>& values) {
+    return std::uint32_t(std::min_element(values.begin(), values.end()) - values.begin());
+}
+
+Outcome ga_outcome(const ga::Config& config, const ga::Result& result, const motion::Reference& reference) {
+    Outcome outcome;
+    const ga::Setting setting = result.trials.front().setting;
+    outcome.label = "GA " + ga::to_string(setting.pairing) + "/" + ga::to_string(setting.mating) + ", N=" +
+                    std::to_string(config.population);
+    for (const ga::TrialResult& trial : result.trials) {
+        outcome.iterations = std::max(outcome.iterations, trial.steps);
+        outcome.final_errors.push_back(trial.motion_error);
+    }
+    outcome.best_run = lowest(outcome.final_errors);
+    const std::uint64_t genes = config.layout == ga::Layout::clustered ? reference.transforms()
+                                                                       : std::uint64_t(reference.frames) * reference.transforms();
+    outcome.terms_per_run = double(result.evaluations * genes) / double(result.trials.size());
+    outcome.budget = "chromosomes costed (the initial candidates included) x " + std::to_string(genes) +
+                     " genes each, per trial";
+    outcome.seconds = result.seconds;
+    // Every trial of one batch records its curve at every generation, so the curves have one length.
+    for (std::size_t i = 0; i < result.trials.front().motion_error_curve.size(); ++i) {
+        std::vector<double> at;
+        for (const ga::TrialResult& trial : result.trials) at.push_back(trial.motion_error_curve[i]);
+        outcome.curve_best.push_back(at[lowest(at)]);
+        outcome.curve_mean.push_back(std::accumulate(at.begin(), at.end(), 0.0) / double(at.size()));
+    }
+    return outcome;
+}
+
+Outcome ql_outcome(const ql::Config& config, const ql::Result& result) {
+    Outcome outcome;
+    outcome.label = "QL " + std::to_string(config.steps) + " steps";
+    outcome.iterations = result.iterations;
+    for (std::uint32_t c = 0; c < result.characters; ++c) outcome.final_errors.push_back(result.final_error(c));
+    outcome.best_run = result.best_character;
+    outcome.terms_per_run = double(result.q_updates) / double(result.characters);
+    outcome.budget = "Q-updates (one reward each) per character: iterations x steps x frames x channels";
+    outcome.seconds = result.learn_seconds;
+    outcome.curve_best = {std::numeric_limits<double>::quiet_NaN()};
+    outcome.curve_mean = {std::numeric_limits<double>::quiet_NaN()};
+    outcome.curve_best.insert(outcome.curve_best.end(), result.error_min.begin(), result.error_min.end());
+    outcome.curve_mean.insert(outcome.curve_mean.end(), result.error_mean.begin(), result.error_mean.end());
+    return outcome;
+}
+
+// learn runs one GA setting with --runs trials, so that both controllers have as many runs.
+void check_ga_flags(const Flags& flags, const ga::Config& config) {
+    if (flags.given("trials"))
+        throw InputError("popengine learn: --trials is --runs here (the GA's trials and QL's characters alike)");
+    if (config.settings.size() != 1)
+        throw InputError("popengine learn: learns with one GA setting (one --pairing and one --mating); popengine ga "
+                         "runs several");
+}
+
+// Figure 8: per iteration, each controller's lowest and mean error over its runs, as the mean |learned -
+// original| and as the paper's sum over every frame and channel (the mean x frames x channels).
+void write_error_per_iteration(const outputs::ResultsFolder& folder, const std::string& source,
+                               const motion::Reference& reference, const Outcome& ga, const Outcome& ql) {
+    const double values = double(reference.frames) * reference.transforms();
+    const std::size_t rows = std::max(ga.curve_best.size(), ql.curve_best.size());
+    const auto cell = [](std::ostream& out, const std::vector<double>& curve, std::size_t i, double scale) {
+        out << ",";
+        if (i < curve.size() && std::isfinite(curve[i])) out << curve[i] * scale;
+    };
+    motion::write_file_atomically(folder.file("error_per_iteration.csv"), [&](std::ostream& out) {
+        out << "iteration,ga_error_best,ga_error_mean,ql_error_best,ql_error_mean,ga_sum_best,ga_sum_mean,ql_sum_best,"
+               "ql_sum_mean\n"
+            << std::setprecision(9);
+        for (std::size_t i = 0; i < rows; ++i) {
+            out << i;
+            for (double scale : {1.0, values}) {
+                for (const Outcome* outcome : {&ga, &ql}) {
+                    cell(out, outcome->curve_best, i, scale);
+                    cell(out, outcome->curve_mean, i, scale);
+                }
+            }
+            out << "\n";
+        }
+    });
+    const auto scaled = [](std::vector<double> curve, double scale) {
+        for (double& v : curve) v *= scale;
+        return curve;
+    };
+    const auto chart = [&](const std::string& what, double scale) {
+        return report::line_chart_svg(what + " per iteration (" + source + ")", "iteration (GA: generation)", what,
+                                      {{"GA, mean of trials", "#1f77b4", scaled(ga.curve_mean, scale)},
+                                       {"GA, best trial", "#17becf", scaled(ga.curve_best, scale)},
+                                       {"QL, mean of characters", "#ff7f0e", scaled(ql.curve_mean, scale)},
+                                       {"QL, best character", "#d62728", scaled(ql.curve_best, scale)}});
+    };
+    write_text(folder.file("error_per_iteration.svg"),
+               report::stacked_charts_svg({chart("mean |learned - original|", 1.0),
+                                           chart("sum |learned - original| (the paper's)", values)}));
+}
+
+// The closing steps of a written clip before and after its loop was closed, in the channels' units and in
+// normal steps (the reference's largest |increment| of that channel).
+Json closure_json(const motion::Reference& reference, const motion::Reference& learned, const motion::Reference& closed,
+                  const motion::LoopTarget& target) {
+    const auto in_steps = [&](const std::vector<float>& steps) {
+        std::vector<double> ratios;
+        for (std::size_t t = 0; t < steps.size(); ++t) ratios.push_back(std::abs(steps[t]) / target.normal_step[t]);
+        return ratios;
+    };
+    const std::vector<float> before = motion::closing_steps(learned, target), after = motion::closing_steps(closed, target);
+    return {{"closing_step_before", exact_floats(before)},
+            {"closing_step_after", exact_floats(after)},
+            {"before_in_normal_steps", in_steps(before)},
+            {"after_in_normal_steps", in_steps(after)},
+            {"motion_error_before", mean_abs_difference(learned, reference)},
+            {"motion_error_after", mean_abs_difference(closed, reference)}};
+}
+
+Json outcome_json(const Outcome& outcome) {
+    return {{"runs", outcome.final_errors.size()},
+            {"motion_error_best", outcome.best()},
+            {"motion_error_mean", outcome.mean()},
+            {"best_run", outcome.best_run},
+            {"final_errors", outcome.final_errors},
+            {"budget_error_terms_per_run", outcome.terms_per_run},
+            {"budget", outcome.budget},
+            {"error_curve_best", outcome.curve_best},
+            {"error_curve_mean", outcome.curve_mean},
+            {"seconds", outcome.seconds}};
+}
+
+// The largest closing step of a clip in normal steps, and its channel, for the printed line.
+std::string worst_seam(const motion::Reference& motion, const motion::LoopTarget& target) {
+    const std::vector<float> steps = motion::closing_steps(motion, target);
+    std::size_t worst = 0;
+    for (std::size_t t = 1; t < steps.size(); ++t)
+        if (std::abs(steps[t]) / target.normal_step[t] > std::abs(steps[worst]) / target.normal_step[worst]) worst = t;
+    std::ostringstream text;
+    text << std::fixed << std::setprecision(2) << std::abs(steps[worst]) / target.normal_step[worst] << " normal steps ("
+         << motion.channels[worst] << ")";
+    return text.str();
+}
+
+void print_table(const Outcome& ga, const Outcome& ql, std::uint32_t runs) {
+    std::cout << std::fixed << std::setprecision(3) << "\n"
+              << std::left << std::setw(30) << ("controller, " + std::to_string(runs) + " runs each") << std::right
+              << std::setw(11) << "iterations" << std::setw(9) << "best" << std::setw(9) << "mean" << std::setw(18)
+              << "error terms/run" << std::setw(10) << "seconds" << "\n";
+    for (const Outcome* outcome : {&ga, &ql}) {
+        std::cout << std::left << std::setw(30) << outcome->label << std::right << std::setw(11) << outcome->iterations
+                  << std::setw(9) << outcome->best() << std::setw(9) << outcome->mean() << std::setw(18)
+                  << std::setprecision(0) << outcome->terms_per_run << std::setprecision(3) << std::setw(10)
+                  << outcome->seconds << "\n";
+    }
+    std::cout << "best, mean: the motion error, mean |learned - original|, of the best run and over the runs\n"
+              << "error terms/run: the budget, |learned - original| terms computed per run (GA: " << ga.budget
+              << "; QL: " << ql.budget << ")\n";
 }
 
 }  // namespace
@@ -73,10 +249,13 @@ int run_learn(int argc, char** argv) {
         std::cout << flags.help();
         return 0;
     }
+    const std::uint32_t runs = std::uint32_t(flags.integer("runs"));
     ga::Config ga_config = ga_config_from(flags);
+    check_ga_flags(flags, ga_config);
+    ga_config.trials = runs;
     ga_config.follow_motion_error = true;
     ql::Config ql_config;
-    ql_config.characters = std::uint32_t(flags.integer("ql-characters"));
+    ql_config.characters = runs;
     ql_config.iterations = std::uint32_t(flags.integer("ql-iterations"));
     ql_config.steps = std::uint32_t(flags.integer("ql-steps"));
     ql_config.seed = ga_config.seed;
@@ -106,62 +285,42 @@ int run_learn(int argc, char** argv) {
         bar.show("GA generation", done, ga_config.max_generations,
                  std::to_string(running) + " of " + std::to_string(populations) + " populations running");
     });
-    const ga::TrialResult& ga_trial = ga_result.trials.front();
     const std::string ql_learners =
         std::to_string(ql_config.characters) + " characters x " + std::to_string(reference.transforms()) + " learners";
     bar.show("QL iteration", 0, ql_config.iterations, ql_learners);
     const ql::Result ql_result = ql::run(*backend, reference, ql_config, [&](std::uint32_t done) {
         bar.show("QL iteration", done, ql_config.iterations, ql_learners);
     });
-    const motion::Reference ql_motion = ql_result.motion(reference, ql_result.best_character);
+    const Outcome ga = ga_outcome(ga_config, ga_result, reference);
+    const Outcome ql = ql_outcome(ql_config, ql_result);
+
+    // The best run of each controller, its loop closed (motion/loop.hpp says how and why), is what is written.
+    const motion::LoopTarget loop = motion::loop_target(
+        reference, loaded.clip.joints.empty() ? std::vector<float>{} : motion::cycle_end_pose(loaded.clip, loaded.spec));
+    const motion::Reference& ga_learned = ga_result.trials[ga.best_run].learned;
+    const motion::Reference ql_learned = ql_result.motion(reference, ql.best_run);
+    const motion::Reference ga_motion = motion::close_loop(ga_learned, loop);
+    const motion::Reference ql_motion = motion::close_loop(ql_learned, loop);
 
     // Learned values, curves and pictures.
     motion::write_reference_csv_file(folder.file("reference.csv"), reference);
-    motion::write_reference_csv_file(folder.file("ga_learned.csv"), ga_trial.learned);
+    motion::write_reference_csv_file(folder.file("ga_learned.csv"), ga_motion);
     motion::write_reference_csv_file(folder.file("ql_learned.csv"), ql_motion);
     motion::write_file_atomically(folder.file("reference_vs_learned.csv"), [&](std::ostream& out) {
         out << "frame,channel,reference,ga,ql\n" << std::setprecision(9);
         for (std::uint32_t f = 0; f < reference.frames; ++f)
             for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
-                out << f << "," << reference.channels[t] << "," << reference.value(f, t) << "," << ga_trial.learned.value(f, t)
+                out << f << "," << reference.channels[t] << "," << reference.value(f, t) << "," << ga_motion.value(f, t)
                     << "," << ql_motion.value(f, t) << "\n";
             }
     });
-    // Iteration i: the GA after generation i (0 = the initial population), QL after iteration i.
-    motion::write_file_atomically(folder.file("error_per_iteration.csv"), [&](std::ostream& out) {
-        out << "iteration,ga_motion_error,ql_error_mean,ql_error_min,ql_error_max\n" << std::setprecision(9);
-        const std::size_t rows = std::max(ga_trial.motion_error_curve.size(), std::size_t(ql_result.iterations) + 1);
-        for (std::size_t i = 0; i < rows; ++i) {
-            out << i << ",";
-            if (i < ga_trial.motion_error_curve.size()) out << ga_trial.motion_error_curve[i];
-            out << ",";
-            if (i >= 1 && i <= ql_result.iterations) {
-                out << ql_result.error_mean[i - 1] << "," << ql_result.error_min[i - 1] << "," << ql_result.error_max[i - 1];
-            } else {
-                out << ",,";
-            }
-            out << "\n";
-        }
-    });
-    std::vector<double> ga_curve(ga_trial.motion_error_curve.begin(), ga_trial.motion_error_curve.end());
-    std::vector<double> ql_curve = {std::numeric_limits<double>::quiet_NaN()};
-    ql_curve.insert(ql_curve.end(), ql_result.error_mean.begin(), ql_result.error_mean.end());
-    std::vector<double> ql_best_curve = {std::numeric_limits<double>::quiet_NaN()};
-    for (std::uint32_t i = 0; i < ql_result.iterations; ++i) {
-        ql_best_curve.push_back(ql_result.character_errors[std::size_t(i) * ql_result.characters + ql_result.best_character]);
-    }
-    write_text(folder.file("error_per_iteration.svg"),
-               report::line_chart_svg("Error per iteration (" + loaded.source + ")", "iteration (GA: generation)",
-                                      "mean |learned - original|",
-                                      {{"GA, best chromosomes", "#1f77b4", ga_curve},
-                                       {"QL, mean of characters", "#ff7f0e", ql_curve},
-                                       {"QL, best character", "#d62728", ql_best_curve}}));
+    write_error_per_iteration(folder, loaded.source, reference, ga, ql);
 
     std::vector<std::string> written = {"reference.csv", "ga_learned.csv", "ql_learned.csv", "reference_vs_learned.csv",
                                         "error_per_iteration.csv", "error_per_iteration.svg"};
     if (!loaded.clip.joints.empty()) {
         const motion::Clip reference_clip = motion::apply_learned(loaded.clip, loaded.spec, reference);
-        const motion::Clip ga_clip = motion::apply_learned(loaded.clip, loaded.spec, ga_trial.learned);
+        const motion::Clip ga_clip = motion::apply_learned(loaded.clip, loaded.spec, ga_motion);
         const motion::Clip ql_clip = motion::apply_learned(loaded.clip, loaded.spec, ql_motion);
         motion::write_bvh_file(folder.file("reference_cycle.bvh"), reference_clip);
         motion::write_bvh_file(folder.file("ga_learned.bvh"), ga_clip);
@@ -179,8 +338,7 @@ int run_learn(int argc, char** argv) {
                        {"reference_cycle.bvh", "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg", "preview.svg"});
     }
 
-    const double ga_error = ga_trial.motion_error;
-    const double ql_error = mean_abs_difference(ql_motion, reference);
+    const ga::TrialResult& ga_trial = ga_result.trials[ga.best_run];
     Json summary;
     summary["reference"] = loaded.source;
     summary["frames"] = reference.frames;
@@ -188,47 +346,43 @@ int run_learn(int argc, char** argv) {
     if (!loaded.clip.joints.empty()) summary["cycle"] = cycle_json(loaded);
     summary["backend"] = backend->name();
     summary["device"] = backend->device_description();
-    summary["ga"] = {
+    summary["runs"] = runs;
+    summary["budget"] = "error terms per run: one |learned - original| of one channel at one frame, what a GA cost "
+                        "and a QL reward are made of";
+    summary["ga"] = outcome_json(ga);
+    summary["ga"].update({
         {"pairing", ga::to_string(ga_trial.setting.pairing)},
         {"mating", ga::to_string(ga_trial.setting.mating)},
         {"layout", ga::to_string(ga_config.layout)},
         {"population", ga_config.population},
         {"max_generations", ga_config.max_generations},
         {"acceptable_cost", ga_config.acceptable_cost},
-        {"steps", ga_trial.steps},
-        {"cost", exact_float(ga_trial.cost)},
-        {"motion_error", exact_float(ga_trial.motion_error)},
-        {"seconds", ga_result.seconds},
+        {"best_run_steps", ga_trial.steps},
+        {"best_run_cost", exact_float(ga_trial.cost)},
+        {"best_run_motion_error_curve", exact_floats(ga_trial.motion_error_curve)},
         {"evaluations", ga_result.evaluations},
-        {"motion_error_curve", exact_floats(ga_trial.motion_error_curve)},
-    };
-    summary["ql"] = {
-        {"characters", ql_config.characters},
-        {"iterations", ql_config.iterations},
-        {"steps", ql_config.steps},
-        {"best_character", ql_result.best_character},
-        {"motion_error", ql_error},
-        {"seconds", ql_result.learn_seconds},
-        {"q_updates", ql_result.q_updates},
-        {"error_mean", ql_result.error_mean},
+    });
+    summary["ql"] = outcome_json(ql);
+    summary["ql"].update({{"iterations", ql_config.iterations}, {"steps", ql_config.steps}, {"q_updates", ql_result.q_updates}});
+    summary["loop_closure"] = {
+        {"method", "final correction: each channel's closing step (frame 0 + carried displacement - frame F-1) made "
+                   "the recorded one (sample F - frame F-1) by shifting frame f by residual x f / (F-1)"},
+        {"end_pose", loaded.clip.joints.empty() ? "continued from the reference's last step" : "sample F of the clip"},
+        {"carried", loop.carried},
+        {"displacement", exact_floats(loop.displacement)},
+        {"recorded_step", exact_floats(loop.recorded_step)},
+        {"normal_step", exact_floats(loop.normal_step)},
+        {"ga", closure_json(reference, ga_learned, ga_motion, loop)},
+        {"ql", closure_json(reference, ql_learned, ql_motion, loop)},
     };
     summary["files"] = written;
     motion::write_file_atomically(folder.file("summary.json"), [&](std::ostream& out) { write_json(out, summary); });
     written.push_back("summary.json");
     folder.commit();
 
-    std::cout << std::fixed << std::setprecision(3) << "\n"
-              << std::left << std::setw(34) << "controller" << std::right << std::setw(12) << "iterations" << std::setw(14)
-              << "motion error" << std::setw(12) << "seconds" << "\n"
-              << std::left << std::setw(34)
-              << ("GA " + ga::to_string(ga_trial.setting.pairing) + "/" + ga::to_string(ga_trial.setting.mating) + ", N=" +
-                  std::to_string(ga_config.population))
-              << std::right << std::setw(12) << ga_trial.steps << std::setw(14) << ga_error << std::setw(12) << ga_result.seconds
-              << "\n"
-              << std::left << std::setw(34)
-              << ("QL best of " + std::to_string(ql_config.characters) + ", " + std::to_string(ql_config.steps) + " steps")
-              << std::right << std::setw(12) << ql_config.iterations << std::setw(14) << ql_error << std::setw(12)
-              << ql_result.learn_seconds << "\n"
+    print_table(ga, ql, runs);
+    std::cout << "loop closed on the written best runs: GA's seam was " << worst_seam(ga_learned, loop) << ", QL's "
+              << worst_seam(ql_learned, loop) << "; now each steps as the recorded walk does into its next cycle\n"
               << "backend: " << backend->name() << " (" << backend->device_description() << ")\n"
               << "motion error: mean |learned - original| over " << reference.frames << " frames x " << reference.transforms()
               << " channels (" << reference.channels.front() << " ... in the file's units and degrees)\n"

@@ -169,6 +169,14 @@ Reference extract_reference(const Clip& clip, const ReferenceSpec& spec) {
     return reference;
 }
 
+std::vector<float> cycle_end_pose(const Clip& clip, const ReferenceSpec& spec) {
+    check_cycle(clip, spec);
+    std::vector<float> pose;
+    for (std::uint32_t column : columns_of(clip, spec.channels))
+        pose.push_back(sample(column_values(clip, spec, column), spec.sample_row(int(spec.frames))));
+    return pose;
+}
+
 void unwrap_rotations(Reference& reference) {
     for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
         const std::string& name = reference.channels[t];

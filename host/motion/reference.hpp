@@ -55,6 +55,10 @@ struct ReferenceSpec {
 // is sample -1. A missing joint or channel, or a cycle outside the clip, is an InputError naming it.
 Reference extract_reference(const Clip& clip, const ReferenceSpec& spec = {});
 
+// The spec's channels at sample F, the cycle's end row (the next cycle's first sample), unwrapped as
+// extract_reference unwraps them: where the cycle's last frame steps to. Errors as extract_reference's.
+std::vector<float> cycle_end_pose(const Clip& clip, const ReferenceSpec& spec = {});
+
 // Rotation channels (names ending in "rotation") made continuous from the start pose through the frames, so no
 // increment steps the long way round +-180 degrees; for references read from CSV.
 void unwrap_rotations(Reference& reference);

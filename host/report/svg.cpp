@@ -69,9 +69,11 @@ void draw_bones(std::ostream& svg, const motion::Clip& clip, const std::vector<g
 
 }  // namespace
 
+const double kChartWidth = 780, kChartHeight = 440;
+
 std::string line_chart_svg(const std::string& title, const std::string& x_label, const std::string& y_label,
                            const std::vector<Series>& series) {
-    const double width = 780, height = 440, left = 70, right = 220, top = 40, bottom = 55;
+    const double width = kChartWidth, height = kChartHeight, left = 70, right = 220, top = 40, bottom = 55;
     std::size_t points = 2;
     double y_max = 0;
     for (const Series& s : series) {
@@ -199,6 +201,17 @@ std::string animated_svg(const std::string& title, const std::vector<FilmstripRo
             svg << "</g>\n";
         }
     }
+    svg << "</svg>\n";
+    return svg.str();
+}
+
+std::string stacked_charts_svg(const std::vector<std::string>& charts) {
+    std::ostringstream svg;
+    svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kChartWidth << "\" height=\""
+        << kChartHeight * double(charts.size()) << "\">\n";
+    // A nested <svg> with a y attribute is placed there, at its own width and height.
+    for (std::size_t k = 0; k < charts.size(); ++k)
+        svg << "<svg y=\"" << kChartHeight * double(k) << "\"" << charts[k].substr(charts[k].find("<svg") + 4) << "\n";
     svg << "</svg>\n";
     return svg.str();
 }

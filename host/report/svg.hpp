@@ -19,6 +19,9 @@ struct Series {
 std::string line_chart_svg(const std::string& title, const std::string& x_label, const std::string& y_label,
                            const std::vector<Series>& series);
 
+// Charts made by line_chart_svg, one below the other in one picture (each stays a whole SVG, nested).
+std::string stacked_charts_svg(const std::vector<std::string>& charts);
+
 struct FilmstripRow {
     std::string label;
     std::string color;
