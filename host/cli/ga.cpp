@@ -31,7 +31,7 @@ std::vector<Flag> ga_flags() {
         {"blend-rate", Kind::text, "per-gene", "b of the paper's Eq. 3 in [0, 1], or per-gene (drawn per gene)"},
         {"mutation-rate", Kind::real, "0.05", "fraction of offspring genes redrawn in [-m, m]", 0, 1},
         {"tournament-size", Kind::integer, "2", "chromosomes drawn per tournament", 1, 1e6},
-        {"ac", Kind::real, "1.5", "acceptable cost AC: a population stops below it", 0, 1e30},
+        {"ac", Kind::real, "1.5", "acceptable cost AC: a population stops below it (a benchmark's default: 0, never)", 0, 1e30},
         {"mi", Kind::integer, "100", "maximum generations MI", 1, 1e7},
         {"trials", Kind::integer, "1", "independent trials of every setting", 1, 1e6},
         {"layout", Kind::choice, "clustered", "clustered (a population per frame) or whole (one per motion)", 0, 0,
@@ -146,9 +146,32 @@ ga::Config ga_config_from(const Flags& flags) {
 
 std::vector<Flag> ga_config_flags() { return ga_flags(); }
 
+std::vector<Flag> problem_flags() {
+    using Kind = Flag::Kind;
+    return {
+        {"problem", Kind::choice, "walk", "what to optimise: the walk on the reference, or a benchmark", 0, 0,
+         {"walk", "sphere", "rastrigin", "rosenbrock", "ackley"}},
+        {"genes", Kind::integer, "30", "a benchmark's genes per chromosome, G (the walk's come from the reference)", 1, 1e6},
+    };
+}
+
+std::optional<ga::Problem> problem_from(const Flags& flags) {
+    const std::string& name = flags.text("problem");
+    if (name == "walk") {
+        if (flags.given("genes")) throw InputError("popengine ga: --genes is for a benchmark; the walk's come from the reference");
+        return std::nullopt;
+    }
+    for (const char* walk_only : {"layout", "cost", "bvh", "reference-csv", "cycle-start", "cycle-end", "channels", "frames"}) {
+        if (flags.given(walk_only)) {
+            throw InputError("popengine ga: --" + std::string(walk_only) + " is the walk's, not --problem " + name + "'s");
+        }
+    }
+    return ga::benchmark_problem(name, std::uint32_t(flags.integer("genes")));
+}
+
 int run_ga(int argc, char** argv) {
     Flags flags("ga", "The paper's GA controller: learns the reference's transformations; every setting and trial in one batch.",
-                join_flags(ga_flags(), checkpoint_flags(), reference_flags(), backend_flags(),
+                join_flags(ga_flags(), problem_flags(), checkpoint_flags(), reference_flags(), backend_flags(),
                            std::vector<Flag>{{"out", Flag::Kind::text, "ga.json",
                                               "results as JSON (written to a temporary name, then renamed); under "
                                               "--mpi each rank writes NAME.rankR.json"},
@@ -183,7 +206,12 @@ int run_ga(int argc, char** argv) {
     config.checkpoint_every = std::uint32_t(flags.integer("checkpoint-every"));
     config.resume_from = resume;
     config.validate();
-    const LoadedReference loaded = load_reference(flags);
+    const std::optional<ga::Problem> problem = problem_from(flags);
+    const std::optional<LoadedReference> loaded =
+        problem ? std::nullopt : std::optional<LoadedReference>(load_reference(flags));
+    const GaSubject subject = problem ? GaSubject{"", Json(), &ga::benchmark(flags.text("problem"))}
+                                      : GaSubject{loaded->source, cycle_json(*loaded), nullptr};
+    if (problem && !flags.given("ac")) config.acceptable_cost = 0.0;
     auto backend = backend_from(flags);
     // A failure mid-run (a lost device) keeps what was computed in the last checkpoint: say how to continue when
     // this run wrote it or resumed from it. main reports the error itself.
@@ -194,7 +222,7 @@ int run_ga(int argc, char** argv) {
     const auto checkpoint_before = checkpoint_time();
     const ga::Result result = [&] {
         try {
-            return ga::run(*backend, loaded.reference, config);
+            return problem ? ga::run(*backend, *problem, config) : ga::run(*backend, loaded->reference, config);
         } catch (const InputError&) {
             throw;
         } catch (const std::exception&) {
@@ -207,8 +235,8 @@ int run_ga(int argc, char** argv) {
             throw;
         }
     }();
-    if (!exchange || exchange->rank() == 0) print_ga_table(std::cout, config, result, backend->device_description());
-    write_ga_json(out, config, result, loaded.source, cycle_json(loaded), backend->device_description());
+    if (!exchange || exchange->rank() == 0) print_ga_table(std::cout, config, result, backend->device_description(), subject);
+    write_ga_json(out, config, result, subject, backend->device_description());
     if (exchange) {
         // A fingerprint of every population's best-cost curve, bit for bit: equal runs print equal digests.
         std::uint64_t digest = 14695981039346656037ull;

@@ -1,30 +1,60 @@
 #include "cli/ga_output.hpp"
 
+#include <cmath>
 #include <iomanip>
 
 #include "cli/json.hpp"
 #include "motion/bvh.hpp"
 
 namespace pe::cli {
+namespace {
 
-void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device) {
-    const auto generations = result.evaluations;
-    out << "GA, " << ga::to_string(config.layout) << " layout: N = " << config.population << ", MI = " << config.max_generations
-        << ", AC = " << config.acceptable_cost << ", " << config.trials << " trial(s) per setting\n"
+// Euclidean distance from a trial's best chromosome to the benchmark's optimum.
+double distance_to_optimum(const ga::TrialResult& trial, const ga::Benchmark& benchmark) {
+    double squares = 0;
+    for (float gene : trial.best_genes) squares += (double(gene) - benchmark.optimum) * (double(gene) - benchmark.optimum);
+    return std::sqrt(squares);
+}
+
+// Per setting, its trials' mean distance to the optimum.
+std::vector<double> mean_distances(const ga::Result& result, const ga::Config& config, const ga::Benchmark& benchmark) {
+    std::vector<double> distances(config.settings.size(), 0.0);
+    for (std::size_t i = 0; i < result.trials.size(); ++i) {
+        distances[i / config.trials] += distance_to_optimum(result.trials[i], benchmark) / config.trials;
+    }
+    return distances;
+}
+
+}  // namespace
+
+void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device,
+                    const GaSubject& subject) {
+    const ga::Benchmark* benchmark = subject.benchmark;
+    if (benchmark) {
+        out << "GA on " << benchmark->name << ", G = " << (result.trials.empty() ? 0 : result.trials[0].best_genes.size());
+    } else {
+        out << "GA, " << ga::to_string(config.layout) << " layout";
+    }
+    out << ": N = " << config.population << ", MI = " << config.max_generations << ", AC = " << config.acceptable_cost
+        << ", " << config.trials << " trial(s) per setting\n"
         << "backend " << result.backend << " (" << device << "): " << std::fixed << std::setprecision(3)
-        << result.seconds << " s, " << generations << " chromosome evaluations\n";
+        << result.seconds << " s, " << result.evaluations << " chromosome evaluations\n";
     out << std::left << std::setw(15) << "pairing" << std::setw(11) << "mating" << std::right << std::setw(8) << "steps"
-        << std::setw(9) << "cost" << std::setw(15) << "motion error" << "\n";
-    for (const ga::SettingSummary& s : ga::summarize(result, config)) {
+        << std::setw(11) << "cost" << std::setw(15) << (benchmark ? "distance" : "motion error") << "\n";
+    const std::vector<double> distances = benchmark ? mean_distances(result, config, *benchmark) : std::vector<double>{};
+    const std::vector<ga::SettingSummary> summaries = ga::summarize(result, config);
+    for (std::size_t i = 0; i < summaries.size(); ++i) {
+        const ga::SettingSummary& s = summaries[i];
         out << std::left << std::setw(15) << ga::to_string(s.setting.pairing) << std::setw(11)
             << ga::to_string(s.setting.mating) << std::right << std::setprecision(2) << std::setw(8) << s.steps
-            << std::setw(9) << s.cost << std::setw(15) << s.motion_error << "\n";
+            << std::setprecision(benchmark ? 5 : 2) << std::setw(11) << s.cost << std::setw(15)
+            << (benchmark ? distances[i] : s.motion_error) << "\n";
     }
     out.unsetf(std::ios::fixed);
 }
 
 void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
-                   const std::string& reference_source, const Json& cycle, const std::string& device) {
+                   const GaSubject& subject, const std::string& device) {
     Json json;
     json["config"] = {
         {"population", config.population},
@@ -36,17 +66,24 @@ void write_ga_json(const std::string& path, const ga::Config& config, const ga::
         {"tournament_size", config.tournament_size},
         {"acceptable_cost", config.acceptable_cost},
         {"max_generations", config.max_generations},
-        {"layout", ga::to_string(config.layout)},
-        {"cost", to_string(config.cost)},
         {"seed", config.seed},
-        {"reference", reference_source},
+        {"problem", subject.benchmark ? std::string(subject.benchmark->name) : std::string("walk")},
         {"islands", config.islands.islands},
         {"topology", ga::to_string(config.islands.topology)},
         {"replacement", ga::to_string(config.islands.replacement)},
         {"migration_period", config.islands.period},
         {"migrants", config.islands.migrants},
     };
-    json["cycle"] = cycle;
+    if (subject.benchmark) {
+        json["config"]["genes"] = result.trials.empty() ? 0 : result.trials[0].best_genes.size();
+        json["config"]["gene_range"] = exact_float(subject.benchmark->gene_range);
+        json["optimum"] = exact_float(subject.benchmark->optimum);
+    } else {
+        json["config"]["layout"] = ga::to_string(config.layout);
+        json["config"]["cost"] = to_string(config.cost);
+        json["config"]["reference"] = subject.reference_source;
+        json["cycle"] = subject.cycle;
+    }
     json["backend"] = result.backend;
     json["device"] = device;
     json["seconds"] = result.seconds;
@@ -57,23 +94,38 @@ void write_ga_json(const std::string& path, const ga::Config& config, const ga::
     json["migrants_sent"] = result.migrants_sent;
     json["migrants_received"] = result.migrants_received;
     json["settings"] = Json::array();
-    for (const ga::SettingSummary& s : ga::summarize(result, config)) {
-        json["settings"].push_back({{"pairing", ga::to_string(s.setting.pairing)},
-                                    {"mating", ga::to_string(s.setting.mating)},
-                                    {"steps", s.steps},
-                                    {"cost", s.cost},
-                                    {"motion_error", s.motion_error},
-                                    {"cost_curve", s.cost_curve}});
+    const std::vector<ga::SettingSummary> summaries = ga::summarize(result, config);
+    const std::vector<double> distances =
+        subject.benchmark ? mean_distances(result, config, *subject.benchmark) : std::vector<double>{};
+    for (std::size_t i = 0; i < summaries.size(); ++i) {
+        const ga::SettingSummary& s = summaries[i];
+        Json setting = {{"pairing", ga::to_string(s.setting.pairing)},
+                        {"mating", ga::to_string(s.setting.mating)},
+                        {"steps", s.steps},
+                        {"cost", s.cost},
+                        {"cost_curve", s.cost_curve}};
+        if (subject.benchmark) {
+            setting["distance"] = distances[i];
+        } else {
+            setting["motion_error"] = s.motion_error;
+        }
+        json["settings"].push_back(std::move(setting));
     }
     json["trials"] = Json::array();
     for (const ga::TrialResult& t : result.trials) {
-        json["trials"].push_back({{"pairing", ga::to_string(t.setting.pairing)},
-                                  {"mating", ga::to_string(t.setting.mating)},
-                                  {"trial", t.trial},
-                                  {"steps", t.steps},
-                                  {"cost", exact_float(t.cost)},
-                                  {"motion_error", exact_float(t.motion_error)},
-                                  {"cost_curve", exact_floats(t.cost_curve)}});
+        Json trial = {{"pairing", ga::to_string(t.setting.pairing)},
+                      {"mating", ga::to_string(t.setting.mating)},
+                      {"trial", t.trial},
+                      {"steps", t.steps},
+                      {"cost", exact_float(t.cost)},
+                      {"cost_curve", exact_floats(t.cost_curve)}};
+        if (subject.benchmark) {
+            trial["distance"] = distance_to_optimum(t, *subject.benchmark);
+            trial["best_genes"] = exact_floats(t.best_genes);
+        } else {
+            trial["motion_error"] = exact_float(t.motion_error);
+        }
+        json["trials"].push_back(std::move(trial));
     }
     motion::write_file_atomically(path, [&](std::ostream& out) { write_json(out, json); });
 }

@@ -1,21 +1,35 @@
 // How GA results are shown and stored: the paper's table layout on a terminal, everything in JSON.
 #pragma once
 #include <ostream>
+#include <optional>
 #include <string>
 
 #include "cli/flags.hpp"
 #include "cli/json.hpp"
 #include "ga/ga.hpp"
+#include "ga/problem.hpp"
 
 namespace pe::cli {
 
 // The ga command's flags, also used by the main job; the config they describe (validated).
 std::vector<Flag> ga_config_flags();
 ga::Config ga_config_from(const Flags& flags);
+// --problem and --genes (popengine ga's), and the benchmark they name; none for the walk. InputError for a
+// walk-only flag (--layout, --cost, a reference) given with a benchmark.
+std::vector<Flag> problem_flags();
+std::optional<ga::Problem> problem_from(const Flags& flags);
 
-void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device);
-// `cycle`: the gait cycle learned and how it was found (cycle_json in cli/common_flags.hpp).
+// What a run optimised, as the outputs name it: the walk's reference and gait cycle (cycle_json in
+// cli/common_flags.hpp), or a benchmark, whose trials' best chromosomes and distance to the optimum are shown.
+struct GaSubject {
+    std::string reference_source;
+    Json cycle;
+    const ga::Benchmark* benchmark = nullptr;
+};
+
+void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device,
+                    const GaSubject& subject);
 void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
-                   const std::string& reference_source, const Json& cycle, const std::string& device);
+                   const GaSubject& subject, const std::string& device);
 
 }  // namespace pe::cli

@@ -21,11 +21,12 @@ KERNEL_FN void problem_gene(GA_CONTEXT_PARAM KERNEL_INOUT(ProblemCost) cost, uin
     cost.cosines = cosines;
 }
 
+// 20 + e is one literal: glslang folds a constant sum in double precision, C++ in float, which differ by an ulp.
 // Rounding may leave the optimum a few ulps below 0: costs are kept >= 0.
 KERNEL_FN lane_float problem_finish(GA_CONTEXT_PARAM ProblemCost cost) {
     KERNEL_PRECISE lane_float spread = -0.2f * sqrt(cost.squares / float(GA_GENES));
-    KERNEL_PRECISE lane_float cost_value = (-20.0f * portable_exp(spread) - portable_exp(cost.cosines / float(GA_GENES))) +
-                                           (20.0f + 2.71828183f);
+    KERNEL_PRECISE lane_float cost_value =
+        (-20.0f * portable_exp(spread) - portable_exp(cost.cosines / float(GA_GENES))) + 22.7182818f;
     return lane_max(cost_value, lanes_f(0.0f));
 }
 
