@@ -4,13 +4,13 @@
 # CMakeLists.txt, after every target exists. examples/custom_problem is the consumer CI builds against it.
 #
 # Installed layout (<prefix>/...):
-#   include/popengine/popengine/   host/**/*.hpp (not cli/), so <popengine/ga/engine.hpp> resolves from
-#                                  include/popengine, and the headers' own "ga/ga.hpp" from include/popengine/popengine
-#   include/popengine/kernels/     kernels/*.h: host/kernel_math.hpp includes them as "../kernels/x.h", relative to
-#                                  itself, so they sit beside the header root as in the source tree
-#   share/popengine/shaders/       shaders/*.comp, for the problems' SPIR-V
-#   share/popengine/backends/      host/backends/cpu_ga_lanes.cpp, for the problems' CPU lane builds
-#   lib/cmake/popengine/           popengineConfig.cmake, its version file, the exported targets, popengine_problem.cmake
+#   include/popengine/popengine/  host/**/*.hpp but cli/: <popengine/ga/engine.hpp> resolves from include/popengine,
+#                                 the headers' own includes ("ga/ga.hpp") from include/popengine/popengine
+#   include/popengine/kernels/    kernels/**/*.h: host/kernel_math.hpp includes them as "../kernels/x.h", relative
+#                                 to itself, so they sit beside the header root as in the source tree
+#   share/popengine/shaders/      shaders/*.comp, for the problems' SPIR-V
+#   share/popengine/backends/     host/backends/cpu_ga_lanes.cpp, for the problems' CPU lane builds
+#   lib/cmake/popengine/          the package config, its version file, the exported targets, popengine_problem.cmake
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -76,7 +76,5 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/popengineConfig.cmake.
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/popengineConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/popengineConfig.cmake ${PROJECT_BINARY_DIR}/popengineConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/popengine_problem.cmake
         DESTINATION ${POPENGINE_INSTALL_CMAKE_DIR})
-if(EXISTS ${PROJECT_SOURCE_DIR}/cmake/popengine_problem.cmake)
-  install(FILES ${PROJECT_SOURCE_DIR}/cmake/popengine_problem.cmake DESTINATION ${POPENGINE_INSTALL_CMAKE_DIR})
-endif()
