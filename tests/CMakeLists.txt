@@ -52,3 +52,15 @@ if(TARGET popengine_mpi)
   set_tests_properties(MpiExchange.DeadRankFailsWithinTimeout PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;POPENGINE_MPI_TIMEOUT_S=2" TIMEOUT 60)
 endif()
+
+# What a library user does: cmake --install, then examples/custom_problem built against the prefix with
+# find_package(popengine) and run on both backends (install_check.cmake). COST: it is the longest test (the
+# example compiles its problem's lane kernels three times), so ctest starts it first, beside the suites.
+# Not in sanitizer builds: the installed library needs the sanitizer runtimes, which an installed consumer
+# does not link.
+if(NOT POPENGINE_SANITIZE)
+  add_test(NAME Install.ExampleBuildsAndRuns COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+           -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+           -DBACKENDS=cpu,vulkan -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+  set_tests_properties(Install.ExampleBuildsAndRuns PROPERTIES TIMEOUT 600 COST 1000)
+endif()
