@@ -18,11 +18,9 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
 endif()
 message(STATUS "popengine: Python module on (${Python3_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
 
-# An extension module is a shared object, so what it links must be position-independent: the library and the
-# per-instruction-set objects it is made of.
-get_property(popengine_targets DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTY BUILDSYSTEM_TARGETS)
-list(FILTER popengine_targets INCLUDE REGEX "^popengine_(lib|lanes_.*)$")
-set_target_properties(${popengine_targets} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# An extension module is a shared object, so the library it links must be position-independent (the problems'
+# lane objects are already: cmake/popengine_problem.cmake).
+set_target_properties(popengine_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The CLI's sources but main.cpp, which holds main() and the process-wide operator new.
 file(GLOB popengine_cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/cli/*.cpp)
@@ -39,13 +37,21 @@ install(TARGETS popengine_python LIBRARY DESTINATION ${POPENGINE_PYTHON_INSTALL_
 # One ctest entry per tests/python/test_*.py, run by Debian's pytest with the module built here first on the path
 # and validation on, as the C++ suites. Any non-zero pytest status fails, 5 (no test collected) included.
 if(POPENGINE_BUILD_TESTS)
+  set(test_environment PYTHONPATH=$<TARGET_FILE_DIR:popengine_python> PYTHONDONTWRITEBYTECODE=1 POPENGINE_VALIDATION=1
+      LP_NUM_THREADS=0 POPENGINE_CLI=$<TARGET_FILE:popengine> POPENGINE_BUILD_DIR=${CMAKE_BINARY_DIR}
+      POPENGINE_CMAKE=${CMAKE_COMMAND})
+  if(POPENGINE_SANITIZE)
+    # An instrumented module in an uninstrumented python3: the ASan runtime must be loaded first, and with it
+    # libstdc++, whose __cxa_throw ASan intercepts when it starts.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE stdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND test_environment "LD_PRELOAD=${asan} ${stdcxx}")
+  endif()
   file(GLOB popengine_python_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/python/test_*.py)
   foreach(test_file ${popengine_python_tests})
     get_filename_component(test_name ${test_file} NAME_WE)
     string(REGEX REPLACE "^test_" "" test_name ${test_name})
-    add_test(NAME Python.${test_name}
-             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
-    set_tests_properties(Python.${test_name} PROPERTIES TIMEOUT 600 ENVIRONMENT
-      "PYTHONPATH=$<TARGET_FILE_DIR:popengine_python>;PYTHONDONTWRITEBYTECODE=1;POPENGINE_VALIDATION=1;LP_NUM_THREADS=0;POPENGINE_CLI=$<TARGET_FILE:popengine>;POPENGINE_BUILD_DIR=${CMAKE_BINARY_DIR};POPENGINE_CMAKE=${CMAKE_COMMAND}")
+    add_test(NAME Python.${test_name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
+    set_tests_properties(Python.${test_name} PROPERTIES TIMEOUT 600 ENVIRONMENT "${test_environment}")
   endforeach()
 endif()

@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -95,61 +96,86 @@ py::array_t<float> curves(const std::vector<pe::ga::TrialResult>& trials, Curve 
     return array(rows, {py::ssize_t(trials.size()), py::ssize_t(length)});
 }
 
+// popengine ga's keywords: the GA's, the problem's, the walk's reference and the backend's.
+std::vector<pe::cli::Flag> ga_keywords() {
+    using namespace pe::cli;
+    return join_flags(ga_config_flags(), problem_flags(), reference_flags(), backend_flags());
+}
+
+// The walk's arrays: what it learned from, and what it learned.
+void add_walk(py::dict& out, const pe::cli::LoadedReference& loaded, const pe::ga::Result& result) {
+    const pe::motion::Reference& reference = loaded.reference;
+    const auto trials = py::ssize_t(result.trials.size());
+    const auto frames = py::ssize_t(reference.frames), transforms = py::ssize_t(reference.transforms());
+    std::vector<float> motion_error, learned;
+    for (const pe::ga::TrialResult& t : result.trials) {
+        motion_error.push_back(t.motion_error);
+        learned.insert(learned.end(), t.learned.values.begin(), t.learned.values.end());
+    }
+    out["reference_source"] = loaded.source;
+    out["channels"] = reference.channels;
+    out["start"] = array(reference.start, {transforms});
+    out["reference"] = array(reference.values, {frames, transforms});
+    out["motion_error"] = array(motion_error, {trials});
+    out["motion_error_curve"] =
+        curves(result.trials, [](const pe::ga::TrialResult& t) -> const auto& { return t.motion_error_curve; });
+    out["learned"] = array(learned, {trials, frames, transforms});
+}
+
 py::dict ga(const py::kwargs& keywords) {
     using namespace pe;
     std::vector<std::string> args = command_line("ga", keywords);
     std::vector<char*> argv = argv_of(args);
-    cli::Flags flags("ga", "", cli::join_flags(cli::ga_config_flags(), cli::reference_flags(), cli::backend_flags()));
+    cli::Flags flags("ga", "", ga_keywords());
     flags.parse(int(argv.size()), argv.data(), 2);
     ga::Config config = cli::ga_config_from(flags);
-    config.follow_motion_error = true;
+    const std::optional<ga::Problem> problem = cli::problem_from(flags);
+    // As popengine ga does: a benchmark's cost only approaches 0, so by default it runs all MI generations.
+    if (problem && !flags.given("ac")) config.acceptable_cost = 0.0;
+    config.follow_motion_error = !problem;
 
     const ValidationWatch validation;
-    std::unique_ptr<cli::LoadedReference> loaded;
+    std::optional<cli::LoadedReference> loaded;
     std::unique_ptr<Backend> backend;
     ga::Result result;
     {
         py::gil_scoped_release release;   // the run may take minutes: other Python threads go on
-        loaded = std::make_unique<cli::LoadedReference>(cli::load_reference(flags));
+        if (!problem) loaded = cli::load_reference(flags);
         backend = cli::backend_from(flags);
-        result = ga::run(*backend, loaded->reference, config);
+        result = problem ? ga::run(*backend, *problem, config) : ga::run(*backend, loaded->reference, config);
     }
     validation.check();
 
-    const motion::Reference& reference = loaded->reference;
     const auto trials = py::ssize_t(result.trials.size());
-    const auto frames = py::ssize_t(reference.frames), transforms = py::ssize_t(reference.transforms());
     std::vector<std::string> pairing, mating;
     std::vector<std::uint32_t> trial, steps;
-    std::vector<float> cost, motion_error, learned;
+    std::vector<float> cost, best;
     for (const ga::TrialResult& t : result.trials) {
         pairing.push_back(ga::to_string(t.setting.pairing));
         mating.push_back(ga::to_string(t.setting.mating));
         trial.push_back(t.trial);
         steps.push_back(t.steps);
         cost.push_back(t.cost);
-        motion_error.push_back(t.motion_error);
-        learned.insert(learned.end(), t.learned.values.begin(), t.learned.values.end());
+        best.insert(best.end(), t.best_genes.begin(), t.best_genes.end());
     }
+    // A trial's best chromosomes: one per frame cluster in the walk's clustered layout, else one.
+    const auto chromosomes = py::ssize_t(!problem && config.layout == ga::Layout::clustered ? loaded->reference.frames : 1);
+    const auto genes = py::ssize_t(trials ? result.trials.front().best_genes.size() : 0) / chromosomes;
     py::dict out;
+    out["problem"] = flags.text("problem");
     out["backend"] = result.backend;
     out["device"] = backend->device_description();
     out["evaluations"] = result.evaluations;
     out["seconds"] = result.seconds;
-    out["reference_source"] = loaded->source;
-    out["channels"] = reference.channels;
-    out["start"] = array(reference.start, {transforms});
-    out["reference"] = array(reference.values, {frames, transforms});
     out["pairing"] = pairing;
     out["mating"] = mating;
     out["trial"] = array(trial, {trials});
     out["steps"] = array(steps, {trials});
     out["cost"] = array(cost, {trials});
     out["cost_curve"] = curves(result.trials, [](const ga::TrialResult& t) -> const auto& { return t.cost_curve; });
-    out["motion_error"] = array(motion_error, {trials});
-    out["motion_error_curve"] =
-        curves(result.trials, [](const ga::TrialResult& t) -> const auto& { return t.motion_error_curve; });
-    out["learned"] = array(learned, {trials, frames, transforms});
+    out["best_chromosomes"] = array(best, {trials, chromosomes, genes});
+    if (problem) out["optimum"] = ga::benchmark(flags.text("problem")).optimum;
+    else add_walk(out, *loaded, result);
     return out;
 }
 
@@ -194,10 +220,12 @@ PYBIND11_MODULE(popengine, m) {
     static const std::string ga_doc =
         "ga(**flags) -> dict: runs `popengine ga`, every flag a keyword with dashes as underscores (a list for a\n"
         "comma list, None for the default); the CLI's checks refuse a bad value with ValueError.\n\n" +
-        keyword_help(pe::cli::join_flags(pe::cli::ga_config_flags(), pe::cli::reference_flags(), pe::cli::backend_flags())) +
-        "\nReturns backend, device, evaluations, seconds, reference_source, channels, start [T], reference [F, T] and\n"
-        "per trial (setting-major): pairing, mating, trial, steps, cost, cost_curve [trials, G + 1], motion_error,\n"
-        "motion_error_curve [trials, G + 1] (a trial stopped at ac holds its last value), learned [trials, F, T].";
+        keyword_help(ga_keywords()) +
+        "\nReturns problem, backend, device, evaluations, seconds and per trial (setting-major): pairing, mating,\n"
+        "trial, steps, cost, cost_curve [trials, generations + 1] (a trial stopped at ac holds its last value),\n"
+        "best_chromosomes [trials, chromosomes, genes] (the walk's clustered layout: one per frame, F x T; else\n"
+        "one). A benchmark adds optimum (every coordinate of its minimum); the walk adds reference_source,\n"
+        "channels, start [T], reference [F, T], motion_error, motion_error_curve and learned [trials, F, T].";
     m.def("ga", &ga, ga_doc.c_str());
     m.def("learn", &learn, py::arg("out") = "results",
           "learn(out='results', **flags) -> dict: the main job, `popengine learn --out OUT` (flags as for ga, and\n"

@@ -93,3 +93,23 @@ def test_a_value_of_the_wrong_type_raises_type_error():
         popengine.ga(population=True)
     with pytest.raises(TypeError, match="pairing"):
         popengine.ga(pairing=[1, 2])
+
+
+@pytest.mark.parametrize("layout", ["clustered", "whole"])
+def test_the_best_chromosomes_are_the_learned_walk(layout):
+    run = popengine.ga(backend="cpu", population=48, mi=10, trials=2, layout=layout, seed=8)
+    frames, transforms = run["reference"].shape
+    chromosomes = frames if layout == "clustered" else 1
+    assert run["best_chromosomes"].shape == (2, chromosomes, frames * transforms // chromosomes)
+    increments = run["best_chromosomes"].reshape(2, frames, transforms).astype(np.float64)
+    # The learned motion: the increments summed from the start pose.
+    np.testing.assert_allclose(run["learned"], run["start"] + np.cumsum(increments, axis=1), rtol=1e-5, atol=1e-4)
+    original = run["reference"].astype(np.float64)
+    if layout == "clustered":
+        # Cluster f starts from the original pose of frame f - 1 (the start pose for f = 0); the trial's cost is
+        # the mean of its clusters' mean |start + genes - original|.
+        before = np.vstack([run["start"], original[:-1]])
+        cost = np.abs(before + increments - original).mean(axis=(1, 2))
+    else:
+        cost = np.abs(run["start"] + np.cumsum(increments, axis=1) - original).mean(axis=(1, 2))
+    np.testing.assert_allclose(run["cost"], cost, rtol=1e-5)

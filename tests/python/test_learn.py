@@ -4,8 +4,8 @@ import pytest
 
 import popengine
 
-# A small main job: the paper's GA settings at a small N and MI, and a few QL characters.
-FLAGS = dict(backend="cpu", population=32, mi=6, seed=3, ql_characters=4, ql_iterations=2, ql_steps=5)
+# A small main job: the paper's GA settings at a small N and MI, 3 runs of each controller, a short QL.
+FLAGS = dict(backend="cpu", population=32, mi=6, seed=3, runs=3, ql_iterations=2, ql_steps=5)
 
 
 def test_learn_writes_the_results_folder(tmp_path):
@@ -16,14 +16,17 @@ def test_learn_writes_the_results_folder(tmp_path):
         assert (out / name).is_file(), name
     assert (out / ".popengine-results").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]   # no temporaries left beside it
-    # Its GA half is popengine ga with the same flags.
-    ga = popengine.ga(**{k: v for k, v in FLAGS.items() if not k.startswith("ql_")})
-    assert np.float32(summary["ga"]["cost"]) == ga["cost"][0]
-    np.testing.assert_array_equal(np.float32(summary["ga"]["motion_error_curve"]), ga["motion_error_curve"][0])
-    assert summary["ql"]["iterations"] == 2 and len(summary["ql"]["error_mean"]) == 2
+    # Its GA half is popengine ga with the same flags, its runs the trials.
+    ga = popengine.ga(**{k: v for k, v in FLAGS.items() if k not in ("runs", "ql_iterations", "ql_steps")}, trials=3)
+    np.testing.assert_array_equal(np.float32(summary["ga"]["final_errors"]), ga["motion_error"])
+    best = summary["ga"]["best_run"]
+    assert best == int(np.argmin(ga["motion_error"]))
+    assert np.float32(summary["ga"]["best_run_cost"]) == ga["cost"][best]
+    np.testing.assert_array_equal(np.float32(summary["ga"]["best_run_motion_error_curve"]), ga["motion_error_curve"][best])
+    assert summary["ql"]["iterations"] == 2 and summary["ql"]["runs"] == 3
     # An earlier results folder is replaced whole.
     again = popengine.learn(out=str(out), **dict(FLAGS, seed=4))
-    assert again["ga"]["cost"] != summary["ga"]["cost"]
+    assert again["ga"]["final_errors"] != summary["ga"]["final_errors"]
 
 
 def test_learn_never_replaces_a_folder_of_the_users(tmp_path):
