@@ -1,6 +1,7 @@
-// The Python module `popengine`: the GA on the walk with NumPy arrays out, and the main job. Keywords are the
-// flags of `popengine ga` / `popengine learn` with dashes as underscores (mutation_rate=0.1 is --mutation-rate 0.1),
-// parsed by the CLI's own flag tables and checks, so a bad value is refused with the CLI's message as ValueError.
+// The Python module `popengine`: the GA on the walk or a built-in benchmark with NumPy arrays out, and the main
+// job. Keywords are the flags of `popengine ga` / `popengine learn` with dashes as underscores (mutation_rate=0.1
+// is --mutation-rate 0.1), parsed by the CLI's own flag tables and checks, so a bad value is refused with the CLI's
+// message as ValueError.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
