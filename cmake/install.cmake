@@ -42,7 +42,7 @@ popengine_split_interface(popengine_lib INTERFACE_INCLUDE_DIRECTORIES
 # machine, and each consumer chooses its own target (the lane builds select their instruction sets themselves).
 set(POPENGINE_INSTALLED_KERNEL_FLAGS -ffp-contract=off -fno-trapping-math)
 popengine_split_interface(popengine_lib INTERFACE_COMPILE_OPTIONS ${POPENGINE_INSTALLED_KERNEL_FLAGS})
-target_compile_features(popengine_lib INTERFACE cxx_std_20)   # the headers use std::span, concepts, ...
+target_compile_features(popengine_lib INTERFACE cxx_std_20)   # the headers are C++20 (std::span, ...)
 
 set_target_properties(popengine_lib PROPERTIES EXPORT_NAME popengine)
 install(TARGETS popengine_lib EXPORT popengineTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
