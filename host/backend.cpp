@@ -82,8 +82,15 @@ void check_ga_parameters(const Batch& batch, const GaParameters& parameters) {
     for (const PopulationGaSettings& s : parameters.populations) {
         if (s.mating > 2) throw InputError("GA parameters: unknown mating " + std::to_string(s.mating));
         if (!(s.blend_rate <= 1.0f)) throw InputError("GA parameters: blend rate above 1");
-        if (!(s.gene_range > 0.0f) || !std::isfinite(s.gene_range)) {
-            throw InputError("GA parameters: the gene range must be a positive number");
+        const std::uint32_t transforms = batch.targets().transforms;
+        if (std::uint64_t(s.gene_range_table) + transforms > parameters.gene_ranges.size()) {
+            throw InputError("GA parameters: a gene range table offset lies outside the tables");
+        }
+        for (std::uint32_t t = 0; t < transforms; ++t) {
+            const float range = parameters.gene_ranges[s.gene_range_table + t];
+            if (!(range > 0.0f) || !std::isfinite(range)) {
+                throw InputError("GA parameters: every gene range must be a positive number");
+            }
         }
         if (std::uint64_t(s.mutation_table) + batch.shape().genes > parameters.mutation_skips.size()) {
             throw InputError("GA parameters: a mutation table offset lies outside the tables");

@@ -24,7 +24,7 @@ BackendChoice parse_backend_choice(const std::string& name);
 struct PopulationGaSettings {
     std::uint32_t mating = 0;            // MATING_TWO_POINT, MATING_UNIFORM or MATING_BLEND
     float blend_rate = -1.0f;            // b of Eq. 3; negative: b drawn uniformly in [0, 1) per gene
-    float gene_range = 1.0f;             // m: initial and mutated genes are uniform in [-m, m)
+    std::uint32_t gene_range_table = 0;  // offset of its setting's ranges in GaParameters::gene_ranges
     std::uint32_t mutation_table = 0;    // offset of its setting's thresholds in GaParameters::mutation_skips
     std::uint32_t random_stream = 0;     // names its random numbers: unique across every process of a run
 };
@@ -33,6 +33,9 @@ struct GaParameters {
     std::uint64_t seed = 0;
     std::vector<PopulationGaSettings> populations;   // one per population
     std::vector<std::uint32_t> mutation_skips;       // per setting, G thresholds from mutation_skip_table()
+    // Per setting, Targets::transforms ranges m_t: initial and mutated genes i with i % transforms = t are uniform
+    // in [-m_t, m_t).
+    std::vector<float> gene_ranges;
 };
 
 // The cumulative thresholds of the number of genes skipped before the next mutation (geometric, success

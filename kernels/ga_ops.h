@@ -21,6 +21,8 @@
 //   GA_STORE_GENE(slot, g, value, mask)   gene g of `slot` = value, in the lanes where mask holds
 //   PROBLEM_DATA(i)               float: value i of the population's data row (the walk: base pose, then originals)
 //   GA_MUTATION_THRESHOLD(i)      lane_uint: threshold i (lane_uint) of the population's mutation table
+//   GA_GENE_RANGE(t)              lane_float: m_t, the population's range of genes i with i % GA_TRANSFORMS = t
+//                                 (lane_uint): initial and mutated genes are uniform in [-m_t, m_t)
 //   GA_OVERLAY_CLEAR(child), GA_OVERLAY_STORE(child, g, bits, mask), GA_OVERLAY_LOAD(child, g)
 //                                 a pair's scratch, per child (0 or 1) and gene: the bits of a mutated value, or
 //                                 GA_NOT_MUTATED; g is lane_uint for a store, uint for a load
@@ -40,7 +42,6 @@ const uint GA_NOT_MUTATED = 0xFFFFFFFFu;
 struct GaUniforms {
     uint mating;          // MATING_*
     float blend_rate;     // b of Eq. 3; negative: drawn per gene
-    float gene_range;     // m: initial and mutated genes are uniform in [-m, m)
     uint random_stream;   // the population's name among every process's populations
     float skip_scale;     // 1 / log2(1 - mutation rate) (mutation_skip_scale()): ga_mutation_skip's first guess
     uint key_x;           // the seed's low and high words
@@ -116,7 +117,7 @@ KERNEL_FN void ga_draw_mutations(GA_CONTEXT_PARAM GaUniforms u, uint child, lane
     uint word = 1u;
     while (lane_any(position < GA_GENES)) {
         lane_mask mutates = position < GA_GENES;
-        lane_float value = philox_symmetric(philox_word(words, word % 4u), u.gene_range);
+        lane_float value = philox_symmetric(philox_word(words, word % 4u), GA_GENE_RANGE(position % GA_TRANSFORMS));
         GA_OVERLAY_STORE(child, position, lane_float_to_bits(value), mutates);
         word += 1u;
         if (word % 4u == 0u) {
@@ -146,13 +147,30 @@ KERNEL_FN PhiloxBlock ga_pair_block(GaUniforms u, lane_uint pair_index, uint blo
                         u.key_x, u.key_y);
 }
 
+// Two-point crossover's segment [low, high): its two cuts are distinct points of 1 .. G - 1 (drawn from words x
+// and y, every pair equally likely), so each child takes genes of both parents. G = 2 swaps gene 1, G = 1 nothing.
+KERNEL_FN void ga_crossover_cuts(GA_CONTEXT_PARAM lane_uint x, lane_uint y, KERNEL_OUT(lane_uint) low,
+                                 KERNEL_OUT(lane_uint) high) {
+    if (GA_GENES < 3u) {
+        low = lanes_u(1u);
+        high = lanes_u(GA_GENES);
+        return;
+    }
+    uint points = GA_GENES - 1u;
+    lane_uint first = 1u + x % points;
+    lane_uint second = 1u + (first + y % (points - 1u)) % points;
+    low = lane_min(first, second);
+    high = lane_max(first, second);
+}
+
 // Both children of a pair, gene after gene: mated (two-point crossover, uniform crossover or blending), mutated,
 // written and costed, each parent's gene read once.
 KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_OUT(lane_float) first_cost,
                              KERNEL_OUT(lane_float) second_cost) {
     PhiloxBlock draws = ga_pair_block(u, pair.index, 0u);
-    lane_uint first_cut = lane_min(draws.x % (GA_GENES + 1u), draws.y % (GA_GENES + 1u));
-    lane_uint second_cut = lane_max(draws.x % (GA_GENES + 1u), draws.y % (GA_GENES + 1u));
+    lane_uint first_cut;
+    lane_uint second_cut;
+    ga_crossover_cuts(GA_CONTEXT_ARG draws.x, draws.y, first_cut, second_cut);
     lane_uint crossover_mask = lanes_u(0u);
     ga_draw_mutations(GA_CONTEXT_ARG u, 0u, pair.index * 2u);
     ga_draw_mutations(GA_CONTEXT_ARG u, 1u, pair.index * 2u + 1u);
@@ -216,7 +234,7 @@ KERNEL_FN lane_float ga_initial_candidate(GA_CONTEXT_PARAM GaUniforms u, lane_ui
                                                     lanes_u(stream_tag(0u, PURPOSE_INITIAL_GENES))),
                                      u.key_x, u.key_y);
             }
-            lane_float gene = philox_symmetric(philox_word(words, i % 4u), u.gene_range);
+            lane_float gene = philox_symmetric(philox_word(words, i % 4u), GA_GENE_RANGE(lanes_u(t)));
             GA_STORE_GENE(slot, i, gene, store);
             problem_gene(GA_CONTEXT_ARG running, i, t, gene);
         }

@@ -66,7 +66,7 @@ KERNEL_FN lane_float philox_unit_float(lane_uint word) {
 }
 
 // A uniform float in [-m, m): the GA's initial and mutated genes.
-KERNEL_FN lane_float philox_symmetric(lane_uint word, float m) {
+KERNEL_FN lane_float philox_symmetric(lane_uint word, lane_float m) {
     KERNEL_PRECISE lane_float value = (2.0f * philox_unit_float(word) - 1.0f) * m;
     return value;
 }

@@ -20,8 +20,8 @@ layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; 
 // Per pair two uvec4: the first and second child's slots, the father's and the mother's (all relative to the
 // chunk); then the pair's index in its population and which children to write (bit 0 first, bit 1 second).
 layout(std430, binding = 4) readonly buffer Pairs { uvec4 pairs[]; };
-// Per population two uvec4: mating, blend rate bits (negative: drawn per gene), gene range bits, mutation table
-// offset; then the population's random stream (its index across every process of an island model) and the bits
+// Per population two uvec4: mating, blend rate bits (negative: drawn per gene), gene range table offset,
+// mutation table offset; then the population's random stream (its index across every process of an island model) and the bits
 // of its mutation_skip_scale().
 layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
@@ -33,6 +33,8 @@ layout(std430, binding = 7) readonly buffer Dispatch {
     uint pair_count;
     uint generation;
 } dispatch;
+// Per setting, TRANSFORMS gene ranges m_t.
+layout(std430, binding = 8) readonly buffer GeneRanges { float gene_ranges[]; };
 
 layout(push_constant) uniform Push {
     uint first_tile;
@@ -43,6 +45,7 @@ layout(push_constant) uniform Push {
 
 uint target_row;       // the first float of the population's data row
 uint mutation_table;   // the offset of its mutation thresholds
+uint range_table;      // the offset of its gene ranges
 
 uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TILE_WIDTH, g, GENES, TILE_WIDTH); }
 
@@ -54,6 +57,7 @@ uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TI
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) genes[gene_at(slot, g)] = value
 #define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) mutation_skips[mutation_table + (i)]
+#define GA_GENE_RANGE(t) gene_ranges[range_table + (t)]
 // Each invocation's two children's mutations, drawn before their genes (kernels/ga_ops.h).
 uint overlay[2u * GENES];
 #define GA_OVERLAY_CLEAR(child) for (uint g = 0u; g < GENES; ++g) overlay[(child) * GENES + g] = GA_NOT_MUTATED
@@ -82,7 +86,7 @@ void main() {
     GaUniforms u;
     u.mating = setting.x;
     u.blend_rate = uintBitsToFloat(setting.y);
-    u.gene_range = uintBitsToFloat(setting.z);
+    range_table = setting.z;
     u.random_stream = settings[2u * population + 1u].x;
     u.skip_scale = uintBitsToFloat(settings[2u * population + 1u].y);
     u.key_x = push.key_low;

@@ -18,8 +18,10 @@ layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
 layout(std430, binding = 2) readonly buffer Targets { float targets[]; };
 layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; };
 layout(std430, binding = 4) readonly buffer Chosen { uint chosen[]; };          // write mode: candidate per slot
-// Per population two uvec4: [2p].z = gene range, [2p + 1].x = the population's random stream.
+// Per population two uvec4: [2p].z = its gene range table's offset, [2p + 1].x = its random stream.
 layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
+// Per setting, TRANSFORMS gene ranges m_t.
+layout(std430, binding = 6) readonly buffer GeneRanges { float gene_ranges[]; };
 
 layout(push_constant) uniform Push {
     uint first_tile;
@@ -31,6 +33,7 @@ layout(push_constant) uniform Push {
 } push;
 
 uint target_row;
+uint range_table;
 
 #define GA_GENES GENES
 #define GA_TRANSFORMS TRANSFORMS
@@ -40,6 +43,7 @@ uint target_row;
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) GA_GENE(slot, g) = value
 #define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) 0u
+#define GA_GENE_RANGE(t) gene_ranges[range_table + (t)]
 #define GA_OVERLAY_CLEAR(child)
 #define GA_OVERLAY_STORE(child, g, bits, mask)
 #define GA_OVERLAY_LOAD(child, g) GA_NOT_MUTATED
@@ -56,7 +60,7 @@ void main() {
     if (chromosome >= push.chromosomes) return;
     uint slot = chromosome_index(tile, lane, gl_WorkGroupSize.x);
     GaUniforms u;
-    u.gene_range = uintBitsToFloat(settings[2u * population].z);
+    range_table = settings[2u * population].z;
     u.random_stream = settings[2u * population + 1u].x;
     u.key_x = push.key_low;
     u.key_y = push.key_high;

@@ -52,8 +52,10 @@ pe::GaParameters parameters_for(const Case& c) {
     pe::GaParameters parameters;
     parameters.seed = 0x1234567890ull + c.shape.genes;
     parameters.mutation_skips = pe::mutation_skip_table(c.mutation_rate, c.shape.genes);
+    // Every population and transform its own gene range.
     for (std::uint32_t p = 0; p < c.shape.populations; ++p) {
-        parameters.populations.push_back({c.mating, c.blend_rate, 2.5f + p, 0, 40 + 3 * p});
+        parameters.populations.push_back({c.mating, c.blend_rate, p * c.transforms, 0, 40 + 3 * p});
+        for (std::uint32_t t = 0; t < c.transforms; ++t) parameters.gene_ranges.push_back(2.5f + p + 0.75f * t);
     }
     return parameters;
 }
@@ -123,6 +125,17 @@ Outcome run_case(pe::Backend& backend, const Case& c) {
     outcome.costs.insert(outcome.costs.end(), costs.begin(), costs.end());
     return outcome;
 }
+
+// The seams' variables a case sets, unset when it ends: ctest runs each case in a process of its own, a plain run
+// of the test binary does not.
+struct SeamVariables {
+    ~SeamVariables() {
+        for (const char* name : {"POPENGINE_CAP_BINDING_BYTES", "POPENGINE_CAP_ALLOCATION_BYTES",
+                                 "POPENGINE_CAP_WORKGROUPS", "POPENGINE_VULKAN_DISCRETE_MEMORY"}) {
+            unsetenv(name);
+        }
+    }
+};
 
 // The chunk seam's limits: two populations to a binding, three to a buffer, one population to a dispatch.
 void set_chunk_caps(const BatchShape& shape) {
@@ -208,6 +221,7 @@ TEST_P(Conformance, VulkanMatchesCpu) {
     const Case& c = GetParam();
     auto cpu = pe::make_cpu_backend(0);
     const Outcome expected = run_case(*cpu, c);
+    const SeamVariables unset_at_end;
     if (c.chunked) set_chunk_caps(c.shape);
     if (c.staging) setenv("POPENGINE_VULKAN_DISCRETE_MEMORY", "1", 1);
     auto vulkan = pe::make_vulkan_backend(std::nullopt);

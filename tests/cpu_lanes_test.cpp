@@ -33,8 +33,10 @@ Family breed_with(const LaneKernels& kernels, bool walk, std::uint32_t mating, f
     std::vector<float> row(transforms + genes);
     for (float& r : row) r = 10.0f * value(rng);
     const std::vector<std::uint32_t> thresholds = pe::mutation_skip_table(0.1, genes);
-    const pe::cpu_lanes::PopulationView view{family.genes.data(), row.data(), thresholds.data(), genes, transforms, 0};
-    const pe::cpu_lanes::PopulationDraws draws{mating, blend_rate, 3.0f, 5, pe::mutation_skip_scale(thresholds[0]), 99, 4};
+    const std::vector<float> ranges = {3.0f, 0.5f, 3.0f, 7.0f, 3.0f, 1.0f};
+    const pe::cpu_lanes::PopulationView view{family.genes.data(), row.data(), thresholds.data(), ranges.data(),
+                                             genes, transforms, 0};
+    const pe::cpu_lanes::PopulationDraws draws{mating, blend_rate, 5, pe::mutation_skip_scale(thresholds[0]), 99, 4};
     std::vector<pe::BredPair> pairs;
     for (std::uint32_t k = 0; k < 20; ++k) pairs.push_back({0, 24 + 2 * k, 25 + 2 * k, k % 24, (7 * k + 3) % 24, k, k != 3, true});
     family.costs.resize(2 * pairs.size());

@@ -39,8 +39,9 @@ Family breed_family(pe::Backend& backend, std::uint32_t mating, float blend_rate
     backend.write_genes(*family.batch, genes);
     pe::GaParameters parameters;
     parameters.seed = seed;
-    parameters.populations = {{mating, blend_rate, 100.0f, 0}};
+    parameters.populations = {{mating, blend_rate, 0, 0}};
     parameters.mutation_skips = pe::mutation_skip_table(mutation_rate, kGenes);
+    parameters.gene_ranges.assign(kGenes, 100.0f);
     backend.set_ga_parameters(*family.batch, parameters);
     const ChildRecord children[] = {{0, 2, 0, 1, 0}, {0, 3, 0, 1, 1}};
     float costs[2];
@@ -69,11 +70,16 @@ TEST(GaKernels, TwoPointCrossoverSwapsOneSegmentBetweenSiblings) {
         SCOPED_TRACE(backend->name());
         for (std::uint64_t seed = 1; seed <= 20; ++seed) {
             Family family = breed_family(*backend, pe::kernel::MATING_TWO_POINT, 0.0f, 0.0, seed);
-            // The cut points the backend must have drawn: the first two words of the pair's stream.
+            // The cut points the backend must have drawn from the first two words x, y of the pair's stream: two
+            // distinct points of 1 .. G - 1, the second x's point moved on by 1 + y % (G - 2) places, cyclically.
             pe::kernel::Stream pair = pe::kernel::stream_begin(
                 {std::uint32_t(seed), 0u}, 0, 0, pe::kernel::stream_tag(1, pe::kernel::PURPOSE_PAIR_DRAWS));
-            std::uint32_t first = pe::kernel::stream_word(pair) % (kGenes + 1);
-            std::uint32_t second = pe::kernel::stream_word(pe::kernel::stream_advance(pair)) % (kGenes + 1);
+            const std::uint32_t x = pe::kernel::stream_word(pair);
+            const std::uint32_t y = pe::kernel::stream_word(pe::kernel::stream_advance(pair));
+            const std::uint32_t points = kGenes - 1;
+            std::uint32_t first = 1 + x % points;
+            std::uint32_t second = 1 + (first - 1 + 1 + y % (points - 1)) % points;
+            ASSERT_NE(first, second);
             if (first > second) std::swap(first, second);
             for (std::uint32_t g = 0; g < kGenes; ++g) {
                 const bool swapped = g >= first && g < second;
@@ -138,8 +144,9 @@ TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
         backend->write_genes(*batch, parents);
         pe::GaParameters parameters;
         parameters.seed = 7;
-        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 3.0f, 0}};
+        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
         parameters.mutation_skips = pe::mutation_skip_table(rate, genes);
+        parameters.gene_ranges.assign(6, 3.0f);
         backend->set_ga_parameters(*batch, parameters);
         std::vector<ChildRecord> children;
         for (std::uint32_t j = 0; j < n - 2; ++j) children.push_back({0, 2 + j, 0, 1, j});
@@ -156,6 +163,39 @@ TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
         const double sigma = std::sqrt(trials * rate * (1 - rate));
         EXPECT_NEAR(double(mutated), trials * rate, 5 * sigma);
         EXPECT_EQ(after[0], 0.25f) << "parents are never mutated";
+    }
+}
+
+// Each transformation's genes mutate within its own range m_t (a walk's translations and rotations differ in
+// scale): with mutation rate 1 every child gene is redrawn, so the children's genes of transform t fill
+// [-m_t, m_t) and no more.
+TEST(GaKernels, MutatedGenesStayInTheirTransformsRange) {
+    const std::uint32_t n = 400, genes = 12, transforms = 3;
+    const float ranges[transforms] = {0.5f, 4.0f, 30.0f};
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const pe::BatchShape shape{1, n, genes};
+        auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, transforms, 1, 9));
+        backend->write_genes(*batch, std::vector<float>(shape.chromosome_count() * genes, 0.0f));
+        pe::GaParameters parameters;
+        parameters.seed = 3;
+        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
+        parameters.mutation_skips = pe::mutation_skip_table(1.0, genes);
+        parameters.gene_ranges.assign(ranges, ranges + transforms);
+        backend->set_ga_parameters(*batch, parameters);
+        std::vector<ChildRecord> children;
+        for (std::uint32_t j = 0; j < n - 2; ++j) children.push_back({0, 2 + j, 0, 1, j});
+        std::vector<float> costs(children.size());
+        backend->breed(*batch, 1, children, costs);
+        const std::vector<float> after = backend->read_genes(*batch);
+        float largest[transforms] = {};
+        for (std::size_t i = 2 * genes; i < after.size(); ++i) {
+            const std::uint32_t t = (i % genes) % transforms;
+            EXPECT_GE(after[i], -ranges[t]) << "gene " << i;
+            EXPECT_LT(after[i], ranges[t]) << "gene " << i;
+            largest[t] = std::max(largest[t], std::abs(after[i]));
+        }
+        for (std::uint32_t t = 0; t < transforms; ++t) EXPECT_GT(largest[t], 0.95f * ranges[t]) << "transform " << t;
     }
 }
 

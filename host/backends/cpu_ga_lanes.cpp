@@ -137,6 +137,7 @@ KERNEL_FN void overlay_store(float* tile, std::uint32_t child, lane_uint gene, l
 #define GA_STORE_GENE(slot, g, value, mask) (static_cast<void>(mask), tile_store(ctx.children, g, slot, value))
 #define PROBLEM_DATA(i) ctx.view.data_row[i]
 #define GA_MUTATION_THRESHOLD(i) gather(ctx.view.thresholds, i)
+#define GA_GENE_RANGE(t) (lane_float) gather(reinterpret_cast<const std::uint32_t*>(ctx.view.gene_ranges), t)
 #define GA_OVERLAY_CLEAR(child) \
     for (std::uint32_t g = 0; g < GA_GENES; ++g) tile_store(ctx.children, g, lanes_u((child) * kCpuLanes), (lane_float)lanes_u(GA_NOT_MUTATED))
 #define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.children, child, g, bits, mask)
@@ -147,7 +148,6 @@ GaUniforms uniforms_of(const PopulationDraws& draws) {
     GaUniforms u;
     u.mating = draws.mating;
     u.blend_rate = draws.blend_rate;
-    u.gene_range = draws.gene_range;
     u.random_stream = draws.random_stream;
     u.skip_scale = draws.skip_scale;
     u.key_x = std::uint32_t(draws.seed);

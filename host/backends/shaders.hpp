@@ -61,8 +61,8 @@ inline constexpr std::uint32_t kMigrateWorkgroupSize = 64;
 struct ProblemShaders {
     explicit ProblemShaders(const ProblemKernels& problem)
         : cost{"cost.comp", problem.cost, 4, sizeof(CostPush)},
-          initial{"ga_init.comp", problem.initial, 6, sizeof(GaInitPush)},
-          breed{"ga_breed.comp", problem.breed, 8, sizeof(GaBreedPush)} {}
+          initial{"ga_init.comp", problem.initial, 7, sizeof(GaInitPush)},
+          breed{"ga_breed.comp", problem.breed, 9, sizeof(GaBreedPush)} {}
     vk::Shader cost;
     vk::Shader initial;
     vk::Shader breed;

@@ -70,6 +70,7 @@ public:
     GaParameters ga;
     vk::Buffer ga_settings;
     vk::Buffer mutation_skips;
+    vk::Buffer gene_ranges;
     vk::Buffer chosen;                          // write_initial_population's candidate per slot
     vk::Buffer children;                        // pair records (kPairRecordBytes), a region per chunk
     vk::Buffer breed_dispatch;                  // a GaBreedDispatch per chunk, `dispatch_stride` apart
@@ -168,7 +169,7 @@ public:
         std::vector<std::uint32_t> settings;
         for (const PopulationGaSettings& s : parameters.populations) {
             settings.insert(settings.end(), {s.mating, std::bit_cast<std::uint32_t>(s.blend_rate),
-                                             std::bit_cast<std::uint32_t>(s.gene_range), s.mutation_table,
+                                             s.gene_range_table, s.mutation_table,
                                              s.random_stream,
                                              std::bit_cast<std::uint32_t>(
                                                  mutation_skip_scale(parameters.mutation_skips[s.mutation_table])),
@@ -176,6 +177,7 @@ public:
         }
         vb.ga_settings = upload_buffer(settings.data(), settings.size() * 4);
         vb.mutation_skips = upload_buffer(parameters.mutation_skips.data(), parameters.mutation_skips.size() * 4);
+        vb.gene_ranges = upload_buffer(parameters.gene_ranges.data(), parameters.gene_ranges.size() * 4);
         vb.chosen = vk::Buffer(context_, batch.layout().slots() * 4, vk::MemoryUse::upload);
 
         const std::uint64_t alignment = std::max<std::uint64_t>(16, context_.device_info().min_storage_buffer_offset_alignment);
@@ -372,7 +374,8 @@ private:
                                            std::uint32_t(batch.ga.seed >> 32)};
             const vk::BufferRange bindings[] = {batch.genes_of(chunk), batch.slots_of(batch.costs, chunk),
                                                 {&batch.target_rows}, {&batch.row_of_population},
-                                                batch.slots_of(batch.chosen, chunk), {&batch.ga_settings}};
+                                                batch.slots_of(batch.chosen, chunk), {&batch.ga_settings},
+                                                {&batch.gene_ranges}};
             sequence->dispatch(pipeline, bindings, &push, chunk.tiles);
         }
         return sequence;
@@ -523,7 +526,8 @@ private:
                 {&batch.children, batch.children_offset[k] * 16, capacity * 16},
                 {&batch.ga_settings},
                 {&batch.mutation_skips},
-                {&batch.breed_dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)}};
+                {&batch.breed_dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)},
+                {&batch.gene_ranges}};
             sequence->dispatch_indirect(pipeline, bindings, &push, batch.breed_dispatch, k * batch.dispatch_stride);
         }
         return sequence;

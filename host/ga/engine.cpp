@@ -195,12 +195,19 @@ void check_resumable(const Checkpoint& checkpoint, const Config& config, std::ui
 // A child record as the device receives it; its cost comes back as 4 bytes.
 constexpr std::uint64_t kChildRecordBytes = 16;
 
-// The largest |increment| of the reference: the range m of initial and mutated genes.
-float gene_range_of(const motion::Reference& reference) {
+// Per transformation, the largest |increment| of its channel: the range m_t of its initial and mutated genes, so
+// that translations (file units) and rotations (degrees) each mutate on their own scale. A channel that does not
+// move takes the largest of all.
+std::vector<float> gene_ranges_of(const motion::Reference& reference) {
     if (reference.frames == 0 || reference.transforms() == 0) throw InputError("ga: the reference has no frames");
-    const float range = reference.largest_increment();
-    if (!(range > 0.0f)) throw InputError("ga: the reference does not move (its largest increment is 0)");
-    return range;
+    const float largest = reference.largest_increment();
+    if (!(largest > 0.0f)) throw InputError("ga: the reference does not move (its largest increment is 0)");
+    std::vector<float> ranges(reference.transforms(), 0.0f);
+    for (std::uint32_t f = 0; f < reference.frames; ++f)
+        for (std::uint32_t t = 0; t < reference.transforms(); ++t) ranges[t] = std::max(ranges[t], std::abs(reference.increment(f, t)));
+    for (float& range : ranges)
+        if (!(range > 0.0f)) range = largest;
+    return ranges;
 }
 
 }  // namespace
@@ -218,13 +225,13 @@ struct Engine::Definition {
     std::optional<motion::Reference> reference;   // the walk's
     Targets targets;
     std::uint32_t clusters = 1;                   // populations of a run
-    float gene_range = 0;
+    std::vector<float> gene_ranges;               // per transformation (Targets::transforms)
     std::uint64_t fingerprint = 0;
 };
 
 Engine::Definition Engine::walk(const motion::Reference& reference, const Config& config) {
     config.validate();
-    Definition walk{reference, {}, config.layout == Layout::clustered ? reference.frames : 1, gene_range_of(reference),
+    Definition walk{reference, {}, config.layout == Layout::clustered ? reference.frames : 1, gene_ranges_of(reference),
                     fingerprint(config, reference)};
     walk.targets = targets_for(reference, config.layout, config.cost, std::uint32_t(config.settings.size() * config.trials),
                                config.local_islands());
@@ -235,7 +242,7 @@ Engine::Definition Engine::definition_of(const Problem& problem, const Config& c
     config.validate();
     problem.validate();
     if (config.follow_motion_error) throw InputError("ga: following the motion error needs the walk, not a problem");
-    Definition definition{std::nullopt, {}, 1, problem.gene_range, fingerprint(config, problem)};
+    Definition definition{std::nullopt, {}, 1, {problem.gene_range}, fingerprint(config, problem)};
     Targets& targets = definition.targets;
     targets.problem = problem.kernels;
     targets.transforms = 1;
@@ -268,7 +275,7 @@ Engine::Engine(Backend& backend, const Config& config, Definition definition)
         check_resumable(resumed, config_, fingerprint_, shape, runs_);
     }
     batch_ = backend_.create_batch(shape, std::move(definition.targets));
-    set_parameters(definition.gene_range);
+    set_parameters(definition.gene_ranges);
     totals_.backend = backend_.name();
     motion_error_curves_.resize(runs_);
     if (config_.resume_from.empty()) {
@@ -287,12 +294,13 @@ std::uint32_t Engine::stream_of(std::uint32_t population) const {
     return population / islands_ * config_.islands.islands + first_island_ + population % islands_;
 }
 
-void Engine::set_parameters(float gene_range) {
+void Engine::set_parameters(const std::vector<float>& gene_ranges) {
     GaParameters parameters;
     parameters.seed = config_.seed;
     parameters.mutation_skips = mutation_skip_table(config_.mutation_rate, batch_->shape().genes);
+    parameters.gene_ranges = gene_ranges;
     for (std::uint32_t p = 0; p < batch_->shape().populations; ++p) {
-        parameters.populations.push_back({mating_code(setting_of(p).mating), config_.blend_rate, gene_range, 0, stream_of(p)});
+        parameters.populations.push_back({mating_code(setting_of(p).mating), config_.blend_rate, 0, 0, stream_of(p)});
     }
     backend_.set_ga_parameters(*batch_, parameters);
 }

@@ -7,8 +7,8 @@
 //
 // Construction (start):
 //     validate the config and reference; refuse a checkpoint that cannot be resumed
-//     m = the reference's largest |increment|                      genes are drawn uniform in [-m, m)
-//         (another problem, ga/problem.hpp: its gene range; P = settings x trials x islands, G its length)
+//     m_t = the largest |increment| of channel t                   genes of t are drawn uniform in [-m_t, m_t)
+//         (another problem, ga/problem.hpp: its gene range m; P = settings x trials x islands, G its length)
 //     for each population p:                                         (or: restore genes, costs and curves)
 //         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
 //         sort the N by cost (ties: the lower slot), record the best cost
@@ -19,9 +19,10 @@
 //         pairs = choose_pairs(pairing, survivors' costs, ceil((N - Nk) / 2), tournament size,
 //                              Philox(seed, stream p, g, PURPOSE_PAIRING))
 //         child j of pair j / 2 (j even: father first; j odd: the roles swapped) over slot order[Nk + j]:
-//             genes   = mating(father, mother)  two-point crossover | uniform crossover |
+//             genes   = mating(father, mother)  two-point crossover (the segment between two distinct cuts
+//                                               of 1 .. G - 1 swapped) | uniform crossover |
 //                                               blend b x father + (1 - b) x mother, b fixed or per gene in [0, 1)
-//             mutate: each gene with probability mutation_rate is redrawn uniform in [-m, m)
+//             mutate: each gene with probability mutation_rate is redrawn uniform in [-m_t, m_t)
 //             cost    = mean |start + running sum of genes - original| (or RMSE) over its G genes
 //                       (another problem: its kernel's cost, kernels/problems/)
 //         sort by cost (ties: the lower slot)
@@ -102,7 +103,7 @@ private:
 
     const Setting& setting_of(std::uint32_t population) const;
     std::uint32_t stream_of(std::uint32_t population) const;
-    void set_parameters(float gene_range);
+    void set_parameters(const std::vector<float>& gene_ranges);
     void start();
     void resume(Checkpoint checkpoint);
     std::vector<std::uint32_t> running_populations() const;

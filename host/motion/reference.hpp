@@ -23,7 +23,7 @@ struct Reference {
     float increment(std::uint32_t frame, std::uint32_t transform) const {
         return value(frame, transform) - (frame == 0 ? start[transform] : value(frame - 1, transform));
     }
-    // The largest |increment| over every frame and transform: the GA's gene range [-m, m].
+    // The largest |increment| over every frame and transform.
     float largest_increment() const;
 };
 
