@@ -131,6 +131,34 @@ TEST(GaKernels, UniformCrossoverTakesEachGeneFromOneParentAndTheSiblingTheOther)
     }
 }
 
+// One population of n chromosomes, every gene `parent_gene`; children 0 .. n - 3 of the parents in slots 0 and 1
+// bred over slots 2 .. n - 1 by blending (which keeps equal parents' genes), mutated at `rate`. Its genes after.
+struct EqualParents {
+    std::uint32_t n, genes, transforms;
+    float parent_gene;
+    double rate;
+    std::vector<float> ranges;   // per transform; one value: every transform
+    std::uint64_t seed;
+};
+
+std::vector<float> children_of_equal_parents(pe::Backend& backend, const EqualParents& setup) {
+    const pe::BatchShape shape{1, setup.n, setup.genes};
+    auto batch = backend.create_batch(shape, pe::test::random_targets(1, setup.genes, setup.transforms, 1, 9));
+    backend.write_genes(*batch, std::vector<float>(shape.chromosome_count() * setup.genes, setup.parent_gene));
+    pe::GaParameters parameters;
+    parameters.seed = setup.seed;
+    parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
+    parameters.mutation_skips = pe::mutation_skip_table(setup.rate, setup.genes);
+    parameters.gene_ranges = setup.ranges;
+    parameters.gene_ranges.resize(setup.transforms, setup.ranges.back());
+    backend.set_ga_parameters(*batch, parameters);
+    std::vector<ChildRecord> children;
+    for (std::uint32_t j = 0; j < setup.n - 2; ++j) children.push_back({0, 2 + j, 0, 1, j});
+    std::vector<float> costs(children.size());
+    backend.breed(*batch, 1, children, costs);
+    return backend.read_genes(*batch);
+}
+
 // With both parents equal, a child gene differs from them only where it was mutated.
 TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
     const std::uint32_t n = 2000;
@@ -138,21 +166,7 @@ TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
     const double rate = 0.05;
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
-        const pe::BatchShape shape{1, n, genes};
-        auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, 6, 1, 9));
-        std::vector<float> parents(shape.chromosome_count() * genes, 0.25f);
-        backend->write_genes(*batch, parents);
-        pe::GaParameters parameters;
-        parameters.seed = 7;
-        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
-        parameters.mutation_skips = pe::mutation_skip_table(rate, genes);
-        parameters.gene_ranges.assign(6, 3.0f);
-        backend->set_ga_parameters(*batch, parameters);
-        std::vector<ChildRecord> children;
-        for (std::uint32_t j = 0; j < n - 2; ++j) children.push_back({0, 2 + j, 0, 1, j});
-        std::vector<float> costs(children.size());
-        backend->breed(*batch, 1, children, costs);
-        const std::vector<float> after = backend->read_genes(*batch);
+        const std::vector<float> after = children_of_equal_parents(*backend, {n, genes, 6, 0.25f, rate, {3.0f}, 7});
         std::uint64_t mutated = 0;
         for (std::size_t i = 2 * genes; i < after.size(); ++i) {
             mutated += after[i] != 0.25f;
@@ -174,20 +188,8 @@ TEST(GaKernels, MutatedGenesStayInTheirTransformsRange) {
     const float ranges[transforms] = {0.5f, 4.0f, 30.0f};
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
-        const pe::BatchShape shape{1, n, genes};
-        auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, transforms, 1, 9));
-        backend->write_genes(*batch, std::vector<float>(shape.chromosome_count() * genes, 0.0f));
-        pe::GaParameters parameters;
-        parameters.seed = 3;
-        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
-        parameters.mutation_skips = pe::mutation_skip_table(1.0, genes);
-        parameters.gene_ranges.assign(ranges, ranges + transforms);
-        backend->set_ga_parameters(*batch, parameters);
-        std::vector<ChildRecord> children;
-        for (std::uint32_t j = 0; j < n - 2; ++j) children.push_back({0, 2 + j, 0, 1, j});
-        std::vector<float> costs(children.size());
-        backend->breed(*batch, 1, children, costs);
-        const std::vector<float> after = backend->read_genes(*batch);
+        const std::vector<float> after =
+            children_of_equal_parents(*backend, {n, genes, transforms, 0.0f, 1.0, {ranges, ranges + transforms}, 3});
         float largest[transforms] = {};
         for (std::size_t i = 2 * genes; i < after.size(); ++i) {
             const std::uint32_t t = (i % genes) % transforms;
