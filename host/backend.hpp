@@ -107,6 +107,34 @@ struct BackendLimits {
     std::uint64_t memory_bytes = 0;           // Vulkan: the largest device-local heap; CPU: available host memory
 };
 
+// The backend ops timed by Backend::op_times(). init: score_initial_candidates and write_initial_population;
+// migrate: migrate and write_chromosomes (migrants, from this process or another); transfer: write_genes,
+// read_genes and read_chromosomes. Each public call is one call of its op; calls a backend makes to its own
+// ops inside another op count only as the outer op.
+enum class Op { init, breed, evaluate, migrate, transfer };
+inline constexpr std::size_t kOpCount = 5;
+constexpr const char* to_string(Op op) {
+    constexpr const char* names[kOpCount] = {"init", "breed", "evaluate", "migrate", "transfer"};
+    return names[static_cast<std::size_t>(op)];
+}
+
+struct OpTime {
+    std::uint64_t calls = 0;
+    double seconds = 0;        // on the backend's op clock (OpTimes::clock)
+    double host_seconds = 0;   // host wall time inside the calls: the op clock's share plus the host's own work
+};
+
+// Cumulative over the backend's life (a backend that runs one GA reports that run): callers timing one of
+// several runs subtract the times taken before it.
+struct OpTimes {
+    // "device timestamps" (Vulkan: vkCmdWriteTimestamp around each submission, device execution only) or
+    // "host timer" (the CPU backend; Vulkan where the compute queue family has no timestamps, which it says).
+    std::string clock;
+    std::array<OpTime, kOpCount> ops{};
+    const OpTime& operator[](Op op) const { return ops[static_cast<std::size_t>(op)]; }
+    OpTime& operator[](Op op) { return ops[static_cast<std::size_t>(op)]; }
+};
+
 class Backend {
 public:
     virtual ~Backend() = default;
@@ -149,6 +177,9 @@ public:
     // (low, high) words of the seed: four words a block.
     virtual std::vector<std::uint32_t> philox_blocks(std::uint64_t seed, std::array<std::uint32_t, 4> first,
                                                      std::uint32_t blocks) = 0;
+
+    // Calls and seconds of every op so far (OpTimes); timing adds no waits.
+    virtual OpTimes op_times() const = 0;
 
     // Q-learning (kernels/ql.h, backend_ql.hpp): every learner of the batch for the whole schedule. Throws
     // ResourceError before any work where the batch does not fit the device.

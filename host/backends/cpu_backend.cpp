@@ -15,6 +15,7 @@
 #include "backends/ql_learners.hpp"
 #include "errors.hpp"
 #include "backends/cpu_ga_lanes.hpp"
+#include "backends/op_recorder.hpp"
 #include "kernel_math.hpp"
 #include "thread_pool.hpp"
 
@@ -122,6 +123,7 @@ public:
         const std::uint64_t unbounded = std::numeric_limits<std::uint64_t>::max();
         return {unbounded, std::numeric_limits<std::uint32_t>::max(), 1, unbounded, available_memory_bytes()};
     }
+    OpTimes op_times() const override { return ops_.times(); }
     QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) override {
         return learn_ql_on_cpu(pool_, problem, schedule);
     }
@@ -152,15 +154,18 @@ public:
     }
 
     void write_genes(Batch& batch, std::span<const float> genes) override {
+        const TimedOp timed(ops_, Op::transfer);
         const std::vector<float> tiled = to_tile_order(batch.shape(), batch.layout(), genes);
         as_cpu(batch).genes.assign(tiled.begin(), tiled.end());
     }
 
     std::vector<float> read_genes(const Batch& batch) override {
+        const TimedOp timed(ops_, Op::transfer);
         return from_tile_order(batch.shape(), batch.layout(), static_cast<const CpuBatch&>(batch).genes);
     }
 
     void evaluate(Batch& batch, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::evaluate);
         CpuBatch& cpu = as_cpu(batch);
         batch.check_cost_span(costs);
         const std::vector<LaneGroup> groups = lane_groups(batch.shape().populations, batch.shape().chromosomes);
@@ -180,6 +185,7 @@ public:
     }
 
     void score_initial_candidates(Batch& batch, std::uint32_t round, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::init);
         batch.check_cost_span(costs);
         check_ga_parameters(batch, as_cpu(batch).ga);
         const std::uint32_t n = batch.shape().chromosomes;
@@ -188,6 +194,7 @@ public:
     }
 
     void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::init);
         batch.check_cost_span(costs);
         check_ga_parameters(batch, as_cpu(batch).ga);
         if (chosen.size() != batch.shape().chromosome_count()) throw InputError("initial population: one choice per slot needed");
@@ -199,6 +206,7 @@ public:
 
     void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
                std::span<float> child_costs) override {
+        const TimedOp timed(ops_, Op::breed);
         CpuBatch& cpu = as_cpu(batch);
         check_children(batch, children, child_costs);
         check_ga_parameters(batch, cpu.ga);
@@ -228,6 +236,7 @@ public:
     }
 
     void migrate(Batch& batch, std::span<const Migration> migrations) override {
+        const TimedOp timed(ops_, Op::migrate);
         check_migrations(batch, migrations);
         std::vector<std::pair<std::uint32_t, std::uint32_t>> sources, destinations;
         for (const Migration& m : migrations) {
@@ -242,6 +251,7 @@ public:
 
     void write_chromosomes(Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
                            std::span<const float> genes, std::span<const float> costs) override {
+        const TimedOp timed(ops_, Op::migrate);
         check_written_chromosomes(batch, which, genes, costs);
         CpuBatch& cpu = as_cpu(batch);
         const TileLayout& layout = batch.layout();
@@ -254,6 +264,7 @@ public:
 
     std::vector<float> read_chromosomes(const Batch& batch,
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
+        const TimedOp timed(ops_, Op::transfer);
         const CpuBatch& cpu = static_cast<const CpuBatch&>(batch);
         const TileLayout& layout = batch.layout();
         std::vector<float> genes;
@@ -301,6 +312,7 @@ private:
     }
 
     ThreadPool pool_;
+    OpRecorder ops_{"host timer", {}};
 };
 
 }  // namespace

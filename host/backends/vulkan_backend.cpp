@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "backend.hpp"
+#include "backends/op_recorder.hpp"
 #include "backends/ql_learners.hpp"
 #include "backends/shaders.hpp"
 #include "errors.hpp"
@@ -108,6 +109,7 @@ public:
         return {info.max_storage_buffer_range, info.max_workgroup_count_x, info.min_storage_buffer_offset_alignment,
                 info.max_allocation_bytes, info.device_local_bytes};
     }
+    OpTimes op_times() const override { return ops_.times(); }
     QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) override {
         return learn_ql_on_vulkan(context_, problem, schedule);
     }
@@ -131,6 +133,7 @@ public:
     }
 
     void write_genes(Batch& batch, std::span<const float> genes) override {
+        const TimedOp timed(ops_, Op::transfer);
         VulkanBatch& vb = as_vulkan(batch);
         std::vector<float> tiled = to_tile_order(batch.shape(), batch.layout(), genes);
         std::uint64_t first_tile = 0;
@@ -142,6 +145,7 @@ public:
     }
 
     std::vector<float> read_genes(const Batch& batch) override {
+        const TimedOp timed(ops_, Op::transfer);
         const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
         std::vector<float> tiled(batch.layout().gene_floats());
         std::uint64_t first_tile = 0;
@@ -154,6 +158,7 @@ public:
     }
 
     void evaluate(Batch& batch, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::evaluate);
         VulkanBatch& vb = as_vulkan(batch);
         batch.check_cost_span(costs);
         if (!vb.evaluate_sequence) vb.evaluate_sequence = record_evaluate(vb);
@@ -196,6 +201,7 @@ public:
     }
 
     void score_initial_candidates(Batch& batch, std::uint32_t round, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::init);
         VulkanBatch& vb = ga_batch(batch);
         batch.check_cost_span(costs);
         auto& sequence = vb.score_sequences[round];
@@ -205,6 +211,7 @@ public:
     }
 
     void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::init);
         VulkanBatch& vb = ga_batch(batch);
         batch.check_cost_span(costs);
         if (chosen.size() != batch.shape().chromosome_count()) throw InputError("initial population: one choice per slot needed");
@@ -220,6 +227,7 @@ public:
 
     void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
                std::span<float> child_costs) override {
+        const TimedOp timed(ops_, Op::breed);
         VulkanBatch& vb = ga_batch(batch);
         check_children(batch, children, child_costs);
         check_population_fits_binding(vb);
@@ -260,6 +268,7 @@ public:
     }
 
     void migrate(Batch& batch, std::span<const Migration> migrations) override {
+        const TimedOp timed(ops_, Op::migrate);
         check_migrations(batch, migrations);
         VulkanBatch& vb = as_vulkan(batch);
         prepare_migrants(vb, std::uint32_t(migrations.size()));
@@ -276,6 +285,7 @@ public:
 
     void write_chromosomes(Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
                            std::span<const float> genes, std::span<const float> costs) override {
+        const TimedOp timed(ops_, Op::migrate);
         check_written_chromosomes(batch, which, genes, costs);
         VulkanBatch& vb = as_vulkan(batch);
         prepare_migrants(vb, std::uint32_t(which.size()));
@@ -296,6 +306,7 @@ public:
 
     std::vector<float> read_chromosomes(const Batch& batch,
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
+        const TimedOp timed(ops_, Op::transfer);
         for (auto [p, c] : which) check_chromosome(batch, p, c);
         const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
         if (which.empty()) return {};
@@ -322,6 +333,12 @@ public:
 
 private:
     static VulkanBatch& as_vulkan(Batch& batch) { return static_cast<VulkanBatch&>(batch); }
+
+    // Ops on device time where the queue has timestamps; else on the host timer, which the clock's name says.
+    static OpRecorder op_recorder(const vk::Context& context) {
+        if (!context.device_info().timestamps) return {"host timer (the compute queue family has no timestamps)", {}};
+        return {"device timestamps", [&context] { return context.device_seconds(); }};
+    }
 
     // The batch's problem's shaders, made once per problem: the context keys its pipelines by shader address, so
     // they live as long as the backend.
@@ -550,6 +567,7 @@ private:
     }
 
     vk::Context context_;
+    OpRecorder ops_ = op_recorder(context_);
     ThreadPool host_threads_;
     std::map<const ProblemKernels*, shaders::ProblemShaders> problem_shaders_;
 };

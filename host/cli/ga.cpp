@@ -176,7 +176,9 @@ int run_ga(int argc, char** argv) {
                                               "results as JSON (written to a temporary name, then renamed); under "
                                               "--mpi each rank writes NAME.rankR.json"},
                                              {"mpi", Flag::Kind::toggle, "",
-                                              "islands spread over the ranks of an MPI job (mpirun -np R popengine ga ...)"}}));
+                                              "islands spread over the ranks of an MPI job (mpirun -np R popengine ga ...)"},
+                                             {"profile", Flag::Kind::toggle, "",
+                                              "after the table, each backend op's calls and time (also in the JSON's op_seconds)"}}));
     flags.parse(argc, argv, 2);
     if (flags.help_requested()) {
         std::cout << flags.help();
@@ -235,8 +237,13 @@ int run_ga(int argc, char** argv) {
             throw;
         }
     }();
-    if (!exchange || exchange->rank() == 0) print_ga_table(std::cout, config, result, backend->device_description(), subject);
-    write_ga_json(out, config, result, subject, backend->device_description());
+    // One run per backend, so its cumulative op times are this run's.
+    const OpTimes op_times = backend->op_times();
+    if (!exchange || exchange->rank() == 0) {
+        print_ga_table(std::cout, config, result, backend->device_description(), subject);
+        if (flags.toggle("profile")) print_op_profile(std::cout, op_times, result.seconds);
+    }
+    write_ga_json(out, config, result, subject, backend->device_description(), op_times);
     if (exchange) {
         // A fingerprint of every population's best-cost curve, bit for bit: equal runs print equal digests.
         std::uint64_t digest = 14695981039346656037ull;

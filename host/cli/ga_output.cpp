@@ -25,7 +25,48 @@ std::vector<double> mean_distances(const ga::Result& result, const ga::Config& c
     return distances;
 }
 
+// The run's seconds outside every backend op call: what the host did itself.
+double rest_seconds(const OpTimes& op_times, double run_seconds) {
+    double inside = 0;
+    for (const OpTime& op : op_times.ops) inside += op.host_seconds;
+    return run_seconds - inside;
+}
+
 }  // namespace
+
+Json op_seconds_json(const OpTimes& op_times, double run_seconds) {
+    Json json = {{"clock", op_times.clock}};
+    for (std::size_t i = 0; i < kOpCount; ++i) {
+        const OpTime& op = op_times.ops[i];
+        if (op.calls == 0) continue;
+        json[to_string(Op(i))] = {{"calls", op.calls}, {"seconds", op.seconds}, {"host_seconds", op.host_seconds}};
+    }
+    json["rest_seconds"] = rest_seconds(op_times, run_seconds);
+    return json;
+}
+
+void print_op_profile(std::ostream& out, const OpTimes& op_times, double run_seconds) {
+    out << "profile (op clock: " << op_times.clock << "; host ms: wall time inside the calls)\n"
+        << std::left << std::setw(10) << "op" << std::right << std::setw(8) << "calls" << std::setw(12) << "total ms"
+        << std::setw(12) << "ms/call" << std::setw(12) << "host ms" << std::setw(8) << "share" << "\n"
+        << std::fixed;
+    auto share = [&](double seconds) { return run_seconds > 0 ? 100.0 * seconds / run_seconds : 0.0; };
+    for (std::size_t i = 0; i < kOpCount; ++i) {
+        const OpTime& op = op_times.ops[i];
+        if (op.calls == 0) continue;
+        out << std::left << std::setw(10) << to_string(Op(i)) << std::right << std::setw(8) << op.calls
+            << std::setprecision(3) << std::setw(12) << op.seconds * 1e3 << std::setw(12)
+            << op.seconds * 1e3 / double(op.calls) << std::setw(12) << op.host_seconds * 1e3 << std::setprecision(1)
+            << std::setw(7) << share(op.seconds) << "%\n";
+    }
+    const double rest = rest_seconds(op_times, run_seconds);
+    out << std::left << std::setw(10) << "rest" << std::right << std::setw(8) << "-" << std::setprecision(3)
+        << std::setw(12) << rest * 1e3 << std::setw(12) << "-" << std::setw(12) << "-" << std::setprecision(1)
+        << std::setw(7) << share(rest) << "%   (run less the host ms: set-up, ranking, pairing)\n"
+        << std::left << std::setw(10) << "run" << std::right << std::setw(8) << "-" << std::setprecision(3)
+        << std::setw(12) << run_seconds * 1e3 << "\n";
+    out.unsetf(std::ios::fixed);
+}
 
 void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device,
                     const GaSubject& subject) {
@@ -54,7 +95,7 @@ void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Resul
 }
 
 void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
-                   const GaSubject& subject, const std::string& device) {
+                   const GaSubject& subject, const std::string& device, const OpTimes& op_times) {
     Json json;
     json["config"] = {
         {"population", config.population},
@@ -87,6 +128,7 @@ void write_ga_json(const std::string& path, const ga::Config& config, const ga::
     json["backend"] = result.backend;
     json["device"] = device;
     json["seconds"] = result.seconds;
+    json["op_seconds"] = op_seconds_json(op_times, result.seconds);
     json["evaluations"] = result.evaluations;
     json["bytes_to_backend"] = result.bytes_to_backend;
     json["bytes_from_backend"] = result.bytes_from_backend;

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "backend.hpp"
 #include "cli/flags.hpp"
 #include "cli/json.hpp"
 #include "ga/ga.hpp"
@@ -29,7 +30,16 @@ struct GaSubject {
 
 void print_ga_table(std::ostream& out, const ga::Config& config, const ga::Result& result, const std::string& device,
                     const GaSubject& subject);
+// `op_times`: the run's backend op times, written as "op_seconds" (op_seconds_json).
 void write_ga_json(const std::string& path, const ga::Config& config, const ga::Result& result,
-                   const GaSubject& subject, const std::string& device);
+                   const GaSubject& subject, const std::string& device, const OpTimes& op_times);
+
+// The ops that ran (calls > 0), each with its calls, seconds on the backend's clock and host seconds inside
+// the calls; "clock" names the clock, and "rest_seconds" is the run's seconds less every op's host seconds:
+// the host's own share (set-up, ranking, pairing), measured as that difference, not by a timer of its own.
+Json op_seconds_json(const OpTimes& op_times, double run_seconds);
+// --profile: op, calls, total ms, ms per call, host ms and share of the run, then the rest, as in
+// op_seconds_json.
+void print_op_profile(std::ostream& out, const OpTimes& op_times, double run_seconds);
 
 }  // namespace pe::cli

@@ -52,6 +52,13 @@ bool discrete_memory_requested() {
     return value && *value && std::strcmp(value, "0") != 0;
 }
 
+// Test seam: lavapipe's queue has timestamps, so the host-timer fallback of a queue family without them never
+// runs there. POPENGINE_VULKAN_NO_TIMESTAMPS=1 makes the Context treat its queue as having none.
+bool no_timestamps_requested() {
+    const char* value = std::getenv("POPENGINE_VULKAN_NO_TIMESTAMPS");
+    return value && *value && std::strcmp(value, "0") != 0;
+}
+
 void check(VkResult result, const char* call) {
     if (result != VK_SUCCESS) throw Error(std::string("Vulkan: ") + call + " failed: " + result_name(result), result);
 }
@@ -202,12 +209,18 @@ std::vector<VkPhysicalDevice> physical_devices(const Functions& fn, VkInstance i
     return devices;
 }
 
-std::optional<std::uint32_t> compute_queue_family(const Functions& fn, VkPhysicalDevice device) {
+std::vector<VkQueueFamilyProperties> queue_families(const Functions& fn, VkPhysicalDevice device) {
     std::uint32_t count = 0;
     fn.vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
     std::vector<VkQueueFamilyProperties> families(count);
     fn.vkGetPhysicalDeviceQueueFamilyProperties(device, &count, families.data());
-    for (std::uint32_t i = 0; i < count; ++i) {
+    families.resize(count);
+    return families;
+}
+
+std::optional<std::uint32_t> compute_queue_family(const Functions& fn, VkPhysicalDevice device) {
+    const std::vector<VkQueueFamilyProperties> families = queue_families(fn, device);
+    for (std::uint32_t i = 0; i < families.size(); ++i) {
         if (families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) return i;
     }
     return std::nullopt;
@@ -241,7 +254,6 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
     info.max_push_constant_bytes = limits.maxPushConstantsSize;
     info.max_allocation_bytes = maintenance3.maxMemoryAllocationSize;
     info.subgroup_size = subgroup.subgroupSize;
-    info.timestamps = limits.timestampComputeAndGraphics;
     info.timestamp_period_ns = limits.timestampPeriod;
     info.pipeline_cache_key = {basic.vendorID, basic.deviceID, basic.driverVersion, {}};
     std::memcpy(info.pipeline_cache_key.uuid.data(), basic.pipelineCacheUUID, VK_UUID_SIZE);
@@ -265,7 +277,12 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
     info.push_descriptors = std::any_of(extensions.begin(), extensions.end(), [](const auto& e) {
         return std::strcmp(e.extensionName, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME) == 0;
     });
-    info.has_compute_queue = compute_queue_family(fn, device).has_value();
+    const std::optional<std::uint32_t> family = compute_queue_family(fn, device);
+    info.has_compute_queue = family.has_value();
+    if (family) {
+        info.timestamp_valid_bits = queue_families(fn, device)[*family].timestampValidBits;
+        info.timestamps = info.timestamp_valid_bits > 0 && info.timestamp_period_ns > 0;
+    }
     return info;
 }
 
@@ -355,6 +372,7 @@ Context::Context(Options options)
         }
         physical_ = devices[*chosen];
         info_ = describe(fn_, physical_, *chosen);
+        if (no_timestamps_requested()) info_.timestamps = false;
         queue_family_ = *compute_queue_family(fn_, physical_);
         fn_.vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 
@@ -731,6 +749,8 @@ void Sequence::run() {
     }
     context_.submit_and_wait(commands_);
     ran_ = true;
+    // After the fence the results are available: reading them waits for nothing.
+    if (const std::optional<double> ns = last_run_device_ns()) context_.device_ns_ += *ns;
 }
 
 std::optional<double> Sequence::last_run_device_ns() const {
@@ -739,7 +759,10 @@ std::optional<double> Sequence::last_run_device_ns() const {
     VkResult result = context_.fn().vkGetQueryPoolResults(context_.device(), timestamps_, 0, 2, sizeof(stamps), stamps,
                                                           sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT);
     if (result != VK_SUCCESS) return std::nullopt;
-    return static_cast<double>(stamps[1] - stamps[0]) * context_.device_info().timestamp_period_ns;
+    // Only the low timestampValidBits bits count, so the difference is taken modulo 2^bits (a counter that wrapped).
+    const std::uint32_t bits = context_.device_info().timestamp_valid_bits;
+    const std::uint64_t mask = bits >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << bits) - 1;
+    return static_cast<double>((stamps[1] - stamps[0]) & mask) * context_.device_info().timestamp_period_ns;
 }
 
 }  // namespace pe::vk

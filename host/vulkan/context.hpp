@@ -45,7 +45,10 @@ struct DeviceInfo {
     std::uint32_t subgroup_size = 0;
     bool unified_memory = false;            // a memory type that is device-local and host-visible at once
     bool push_descriptors = false;
+    // Timestamps on the compute queue family popengine uses (its timestampValidBits, not the device-wide
+    // timestampComputeAndGraphics, which a compute-only family may lack).
     bool timestamps = false;
+    std::uint32_t timestamp_valid_bits = 0;
     double timestamp_period_ns = 0;
     bool has_compute_queue = false;
     PipelineCacheKey pipeline_cache_key;
@@ -157,6 +160,10 @@ public:
     VkMemoryPropertyFlags memory_flags_for(std::uint32_t type, MemoryUse use) const;
     // True under the test seam POPENGINE_VULKAN_DISCRETE_MEMORY=1, read when the Context is made.
     bool simulates_discrete_memory() const { return simulate_discrete_memory_; }
+    // Device execution time of every Sequence run on this Context so far, from its timestamps (0 where
+    // device_info().timestamps is false). The test seam POPENGINE_VULKAN_NO_TIMESTAMPS=1 makes a Context treat
+    // its queue as having no timestamps, as some compute-only queue families have none.
+    double device_seconds() const { return device_ns_ * 1e-9; }
 
     // Built once per (shader, specialization constants) and kept for the Context's life, through the pipeline
     // cache on disk where there is one; the cache is written back when the Context is destroyed.
@@ -187,6 +194,8 @@ private:
     DeviceInfo info_;
     bool validation_ = false;
     bool simulate_discrete_memory_ = false;
+    friend class Sequence;   // adds each run's device time
+    double device_ns_ = 0;
     std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
     std::unique_ptr<PipelineCache> pipeline_cache_;
 };
@@ -209,7 +218,7 @@ public:
     Sequence& barrier();
     Sequence& copy(const Buffer& source, VkDeviceSize source_offset, const Buffer& destination,
                    VkDeviceSize destination_offset, VkDeviceSize bytes);
-    // Ends the recording on first use; submits and waits.
+    // Ends the recording on first use; submits and waits; adds its device time to the Context's.
     void run();
     // Device time of the last run(), from timestamps around the recording; nullopt where the device has none.
     std::optional<double> last_run_device_ns() const;
