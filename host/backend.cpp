@@ -37,6 +37,24 @@ void Batch::check_cost_span(std::span<const float> costs) const {
     }
 }
 
+void Batch::replace_target_rows(std::span<const std::uint32_t> rows, std::span<const float> values) {
+    const std::uint32_t stride = targets_.row_stride();
+    if (values.size() != rows.size() * stride) {
+        throw InputError("targets: " + std::to_string(values.size()) + " values given for " + std::to_string(rows.size()) +
+                         " rows of " + std::to_string(stride));
+    }
+    for (std::uint32_t row : rows) {
+        if (row >= targets_.row_count()) {
+            throw InputError("targets: row " + std::to_string(row) + " named, the batch has " +
+                             std::to_string(targets_.row_count()));
+        }
+    }
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        std::copy(values.begin() + std::ptrdiff_t(i * stride), values.begin() + std::ptrdiff_t((i + 1) * stride),
+                  targets_.rows.begin() + std::ptrdiff_t(std::uint64_t(rows[i]) * stride));
+    }
+}
+
 std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes) {
     if (!(rate >= 0.0 && rate <= 1.0)) throw InputError("mutation rate must be in [0, 1], got " + std::to_string(rate));
     std::vector<std::uint32_t> thresholds(genes);

@@ -90,6 +90,9 @@ public:
     const Targets& targets() const { return targets_; }
     // Throws InputError unless `costs` has one value per chromosome.
     void check_cost_span(std::span<const float> costs) const;
+    // Overwrites the named rows of the host's targets with values [i][row float] (the backend's copy is the
+    // backend's to update: Backend::set_target_rows); InputError for a row out of range or a size mismatch.
+    void replace_target_rows(std::span<const std::uint32_t> rows, std::span<const float> values);
 
 private:
     BatchShape shape_;
@@ -152,6 +155,10 @@ public:
     virtual std::vector<float> read_genes(const Batch& batch) = 0;
     // The cost of every chromosome, [population][chromosome].
     virtual void evaluate(Batch& batch, std::span<float> costs) = 0;
+    // Replaces the named targets rows with values [i][row float], the host's and the backend's copy (the GA's
+    // learned chaining moves cluster base poses between generations); genes and costs are left as they are, so a
+    // caller re-costs with evaluate().
+    virtual void set_target_rows(Batch& batch, std::span<const std::uint32_t> rows, std::span<const float> values) = 0;
 
     // The GA (kernels/ga.h). Genes stay in the backend for the whole run: only costs and records cross.
     virtual void set_ga_parameters(Batch& batch, const GaParameters& parameters) = 0;

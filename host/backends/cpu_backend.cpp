@@ -179,6 +179,11 @@ public:
         slots_to_chromosome_major(batch.shape(), batch.layout(), cpu.costs, costs);
     }
 
+    // The kernels read the host's targets: replacing them is all there is to do.
+    void set_target_rows(Batch& batch, std::span<const std::uint32_t> rows, std::span<const float> values) override {
+        batch.replace_target_rows(rows, values);
+    }
+
     void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
         check_ga_parameters(batch, parameters);
         as_cpu(batch).ga = parameters;

@@ -166,6 +166,16 @@ public:
         slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
     }
 
+    // Row by row into the upload buffer the cost and breed shaders bind: T + G floats a row.
+    void set_target_rows(Batch& batch, std::span<const std::uint32_t> rows, std::span<const float> values) override {
+        VulkanBatch& vb = as_vulkan(batch);
+        batch.replace_target_rows(rows, values);
+        const std::uint64_t stride = batch.targets().row_stride();
+        for (std::uint32_t row : rows) {
+            context_.upload(vb.target_rows, row * stride * 4, batch.targets().rows.data() + row * stride, stride * 4);
+        }
+    }
+
     void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
         check_ga_parameters(batch, parameters);
         VulkanBatch& vb = as_vulkan(batch);

@@ -36,6 +36,9 @@ std::vector<Flag> ga_flags() {
         {"trials", Kind::integer, "1", "independent trials of every setting", 1, 1e6},
         {"layout", Kind::choice, "clustered", "clustered (a population per frame) or whole (one per motion)", 0, 0,
          {"clustered", "whole"}},
+        {"chaining", Kind::choice, "original", "clustered: cluster f starts from the best pose learned through f - 1 "
+         "(learned, the paper's; popengine learn's default) or from the original pose of frame f - 1 (original)", 0, 0,
+         {"learned", "original"}},
         {"cost", Kind::choice, "mae", "mean absolute difference (the paper's Eq. 1) or rmse", 0, 0, {"mae", "rmse"}},
         {"seed", Kind::integer, "1", "seed of every random draw", 0, 9.2e18},
         {"islands", Kind::integer, "1", "islands per problem (setting, trial, cluster) that exchange migrants", 1, 1e5},
@@ -123,6 +126,7 @@ ga::Config ga_config_from(const Flags& flags) {
     config.max_generations = std::uint32_t(flags.integer("mi"));
     config.trials = std::uint32_t(flags.integer("trials"));
     config.layout = ga::parse_layout(flags.text("layout"));
+    config.chaining = ga::parse_chaining(flags.text("chaining"));
     config.cost = parse_cost_kind(flags.text("cost"));
     config.seed = std::uint64_t(flags.integer("seed"));
     // The limits that join two flags, which the table's per-flag ranges cannot say; validate() checks them again
@@ -161,7 +165,7 @@ std::optional<ga::Problem> problem_from(const Flags& flags) {
         if (flags.given("genes")) throw InputError("popengine ga: --genes is for a benchmark; the walk's come from the reference");
         return std::nullopt;
     }
-    for (const char* walk_only : {"layout", "cost", "bvh", "reference-csv", "cycle-start", "cycle-end", "channels", "frames"}) {
+    for (const char* walk_only : {"layout", "chaining", "cost", "bvh", "reference-csv", "cycle-start", "cycle-end", "channels", "frames"}) {
         if (flags.given(walk_only)) {
             throw InputError("popengine ga: --" + std::string(walk_only) + " is the walk's, not --problem " + name + "'s");
         }

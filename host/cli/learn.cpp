@@ -241,9 +241,17 @@ void print_table(const Outcome& ga, const Outcome& ql, std::uint32_t runs) {
 
 }  // namespace
 
+// popengine ga's flags, but the main job chains on the learned pose: the one that does not drift.
+std::vector<Flag> learn_ga_flags() {
+    std::vector<Flag> flags = ga_config_flags();
+    for (Flag& flag : flags)
+        if (flag.name == "chaining") flag.default_value = "learned";
+    return flags;
+}
+
 int run_learn(int argc, char** argv) {
     Flags flags("learn", "The main job: learn a walk with the GA and with QL, write a results folder.",
-                join_flags(learn_flags(), ga_config_flags(), reference_flags(), backend_flags()));
+                join_flags(learn_flags(), learn_ga_flags(), reference_flags(), backend_flags()));
     flags.parse(argc, argv, 2);
     if (flags.help_requested()) {
         std::cout << flags.help();
@@ -354,6 +362,7 @@ int run_learn(int argc, char** argv) {
         {"pairing", ga::to_string(ga_trial.setting.pairing)},
         {"mating", ga::to_string(ga_trial.setting.mating)},
         {"layout", ga::to_string(ga_config.layout)},
+        {"chaining", ga::to_string(ga_config.chaining)},
         {"population", ga_config.population},
         {"max_generations", ga_config.max_generations},
         {"acceptable_cost", ga_config.acceptable_cost},

@@ -96,6 +96,7 @@ void put_config(Writer& out, const Config& config) {
     out.put(config.tournament_size);
     out.put(config.acceptable_cost);
     out.put(config.layout);
+    out.put(config.chaining);
     out.put(config.cost);
     out.put(config.seed);
     out.put(config.follow_motion_error);

@@ -91,20 +91,26 @@ void rank_children(PopulationState& state, std::uint32_t kept, ThreadPool* pool)
     }
 }
 
-void record_best(PopulationState& state, const Config& config) {
+// The curve's entry g is generation g's best: a population re-costed after it stopped (learned chaining) holds
+// its last best through the generations it sat out.
+void record_best(PopulationState& state, const Config& config, std::uint32_t generation) {
     const float best = state.costs[state.order[0]];
+    std::vector<float>& curve = state.result.best_cost_curve;
     state.result.best_cost = best;
-    state.result.best_cost_curve.push_back(best);
+    curve.resize(generation, curve.empty() ? best : curve.back());
+    curve.push_back(best);
     state.running = still_running(state.result, config);
 }
 
-// Each problem's (setting, trial, cluster) best island: the population that stands for it in the results.
+// Each problem's (setting, trial, cluster) best island by its current costs: the population that stands for it
+// in the results and in learned chaining.
 std::vector<std::uint32_t> best_islands(const std::vector<PopulationState>& states, std::uint32_t islands) {
+    const auto best_of = [&](std::uint32_t p) { return states[p].costs[states[p].order[0]]; };
     std::vector<std::uint32_t> best;
     for (std::uint32_t first = 0; first < states.size(); first += islands) {
         std::uint32_t chosen = first;
         for (std::uint32_t p = first + 1; p < first + islands; ++p) {
-            if (states[p].result.best_cost < states[chosen].result.best_cost) chosen = p;
+            if (best_of(p) < best_of(chosen)) chosen = p;
         }
         best.push_back(chosen);
     }
@@ -234,7 +240,7 @@ Engine::Definition Engine::walk(const motion::Reference& reference, const Config
     Definition walk{reference, {}, config.layout == Layout::clustered ? reference.frames : 1, gene_ranges_of(reference),
                     fingerprint(config, reference)};
     walk.targets = targets_for(reference, config.layout, config.cost, std::uint32_t(config.settings.size() * config.trials),
-                               config.local_islands());
+                               config.local_islands(), config.chaining);
     return walk;
 }
 
@@ -268,6 +274,7 @@ Engine::Engine(Backend& backend, const Config& config, Definition definition)
     islands_ = config_.local_islands();
     first_island_ = config_.exchange ? config_.exchange->rank() * islands_ : 0;
     fingerprint_ = definition.fingerprint;
+    chains_learned_ = reference_ && config_.layout == Layout::clustered && config_.chaining == Chaining::learned;
     const BatchShape shape{runs_ * clusters_ * islands_, config_.population, definition.targets.genes};
     Checkpoint resumed;
     if (!config_.resume_from.empty()) {
@@ -316,8 +323,9 @@ void Engine::start() {
         states_[p].costs.assign(costs.begin() + std::ptrdiff_t(p) * n, costs.begin() + std::ptrdiff_t(p + 1) * n);
         states_[p].order.resize(n);
         rank(states_[p], pool);
-        record_best(states_[p], config_);
     });
+    chain();
+    for (PopulationState& state : states_) record_best(state, config_, 0);
     follow_motion();
 }
 
@@ -330,6 +338,9 @@ void Engine::resume(Checkpoint checkpoint) {
     totals_.bytes_to_backend = checkpoint.bytes_to_backend;
     totals_.bytes_from_backend = checkpoint.bytes_from_backend;
     generation_ = checkpoint.generation;
+    // The checkpoint was written after chain() settled: the bases follow from its best chromosomes, and its costs
+    // were measured against them.
+    if (chains_learned_) move_bases();
 }
 
 std::uint32_t Engine::running() const {
@@ -354,7 +365,10 @@ void Engine::step() {
     breed(running);
     const bool migrating = config_.islands.neighbours() > 0 && config_.islands.islands > 1;
     if (migrating && generation_ % config_.islands.period == 0) migrate();
-    for (std::uint32_t p : running) record_best(states_[p], config_);
+    std::vector<bool> changed = chain();
+    for (std::uint32_t p : running) changed[p] = true;
+    for (std::uint32_t p = 0; p < states_.size(); ++p)
+        if (changed[p]) record_best(states_[p], config_, generation_);
     follow_motion();
     if (checkpoint_due()) checkpoint(config_.checkpoint_path);
 }
@@ -487,6 +501,67 @@ void Engine::receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::A
     }
     backend_.write_chromosomes(*batch_, landing, genes, costs);
     totals_.migrants_received += landing.size();
+}
+
+// Learned chaining, after the initial population and each generation: moves the bases, re-costs the whole
+// batch on the backend and re-ranks the populations whose base moved, until no base moves. Cluster 0's base (the
+// start pose) never moves, so once pass k is done the bases through cluster k are final: at most clusters + 1
+// passes. Each pass moves best chromosomes (problems x G floats) and every cost (P x N floats) to the host and the
+// moved rows (T + G floats and an index each) to the backend. Returns the populations that were re-costed.
+std::vector<bool> Engine::chain() {
+    std::vector<bool> recosted(states_.size(), false);
+    if (!chains_learned_) return recosted;
+    const std::uint32_t n = config_.population;
+    const Targets& targets = batch_->targets();
+    std::vector<float> costs(batch_->shape().chromosome_count());
+    for (std::uint32_t pass = 0; pass <= clusters_; ++pass) {
+        const std::vector<std::uint32_t> moved = move_bases();
+        totals_.bytes_from_backend += std::uint64_t(runs_) * clusters_ * batch_->shape().genes * 4;
+        if (moved.empty()) break;
+        totals_.bytes_to_backend += moved.size() * (std::uint64_t(targets.row_stride()) + 1) * 4;
+        backend_.evaluate(*batch_, costs);
+        totals_.evaluations += costs.size();
+        totals_.bytes_from_backend += costs.size() * 4;
+        std::vector<bool> row_moved(targets.row_count(), false);
+        for (std::uint32_t row : moved) row_moved[row] = true;
+        std::vector<std::uint32_t> affected;
+        for (std::uint32_t p = 0; p < states_.size(); ++p)
+            if (row_moved[targets.row_of_population[p]]) affected.push_back(p);
+        for_each_population(backend_.threads(), affected.size(), [&](std::size_t i, ThreadPool* pool) {
+            PopulationState& state = states_[affected[i]];
+            std::copy_n(costs.begin() + std::ptrdiff_t(affected[i]) * n, n, state.costs.begin());
+            rank(state, pool);
+        });
+        for (std::uint32_t p : affected) recosted[p] = true;
+    }
+    return recosted;
+}
+
+// Sets every run's cluster bases (row run x clusters + k) to the start pose plus the best increments of its
+// clusters 0 .. k - 1, summed as learnt_motions sums them; returns the rows that changed (bit for bit).
+std::vector<std::uint32_t> Engine::move_bases() {
+    const std::vector<float> best = best_chromosomes(backend_, *batch_, states_, islands_);
+    const Targets& targets = batch_->targets();
+    const std::uint32_t t_count = targets.transforms;
+    const std::uint32_t stride = targets.row_stride();
+    std::vector<std::uint32_t> moved;
+    std::vector<float> values;
+    for (std::uint32_t run = 0; run < runs_; ++run) {
+        std::vector<float> pose = reference_->start;
+        for (std::uint32_t k = 0; k < clusters_; ++k) {
+            const std::uint32_t row = run * clusters_ + k;
+            const float* current = targets.rows.data() + std::size_t(row) * stride;
+            if (std::memcmp(current, pose.data(), t_count * sizeof(float)) != 0) {
+                moved.push_back(row);
+                values.insert(values.end(), pose.begin(), pose.end());
+                values.insert(values.end(), current + t_count, current + stride);   // the originals stay
+            }
+            const float* chromosome = best.data() + std::size_t(row) * t_count;   // clustered: G = T
+            for (std::uint32_t t = 0; t < t_count; ++t) pose[t] += chromosome[t];
+        }
+    }
+    if (!moved.empty()) backend_.set_target_rows(*batch_, moved, values);
+    return moved;
 }
 
 void Engine::follow_motion() {

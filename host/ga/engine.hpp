@@ -11,7 +11,9 @@
 //         (another problem, ga/problem.hpp: its gene range m; P = settings x trials x islands, G its length)
 //     for each population p:                                         (or: restore genes, costs and curves)
 //         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
-//         sort the N by cost (ties: the lower slot), record the best cost
+//         sort the N by cost (ties: the lower slot)
+//     chain()                                                       learned chaining only, see below
+//     record every population's best cost
 //
 // One generation g = step(), g = 1 .. MI:
 //     for each population p still running:                          (all of them at once, threaded / on device)
@@ -23,13 +25,28 @@
 //                                               of 1 .. G - 1 swapped) | uniform crossover |
 //                                               blend b x father + (1 - b) x mother, b fixed or per gene in [0, 1)
 //             mutate: each gene with probability mutation_rate is redrawn uniform in [-m_t, m_t)
-//             cost    = mean |start + running sum of genes - original| (or RMSE) over its G genes
-//                       (another problem: its kernel's cost, kernels/problems/)
+//             cost    = mean |base + running sum of genes - original| (or RMSE) over its G genes
+//                       (base: the start pose, clustered the cluster's base; another problem: its kernel's
+//                       cost, kernels/problems/)
 //         sort by cost (ties: the lower slot)
 //     if islands > 1, the topology has links and g % period == 0:   migrate()
-//     for each population that ran: record its best cost; it stops once best < AC or g = MI
+//     chain()                                                       learned chaining only
+//     for each population that ran or was re-costed: record its best cost; it stops once best < AC or g = MI
+//         (a stopped population whose base moved is judged again: above AC it breeds again, until MI)
 //     with follow_motion_error: record every trial's motion error from its problems' best islands
 //     with a checkpoint path: write a checkpoint when g % checkpoint_every == 0, g = MI or nothing runs
+//
+// chain(), the clustered walk with Chaining::learned (original: cluster f's base is the original pose of frame
+// f - 1, fixed; whole motion: the start pose):
+//     repeat (at most clusters + 1 times: cluster 0's base never moves, so pass k fixes the bases through k):
+//         best = the best chromosome of every problem's best island, by current costs  (downloaded, G floats each)
+//         for each run: pose = start; for f = 0 .. F - 1: base of (run, f) = pose; pose += best of (run, f)
+//         no base changed (bit for bit): stop
+//         upload the changed rows; re-cost the batch on the backend (genes stay there; P x N costs come back);
+//         re-sort every population whose base changed
+//     so the bases are the chained best pose (what result() reports as the learnt motion), and a cluster's cost
+//     is its share of the learnt motion's error: with mean absolute costs, a trial's cost = its motion error.
+//     A resumed run recomputes the bases from the checkpoint's best chromosomes.
 //
 // Parameters (Config, ga.hpp) and their ranges:
 //     N population                  >= 4
@@ -42,6 +59,7 @@
 //     tournament_size               [1, round(keep x N)]
 //     AC acceptable_cost            a population stops once its best cost is below it (0: never)
 //     MI max_generations            >= 1
+//     chaining                      learned | original (the clustered walk's cluster bases, see chain())
 //     trials                        >= 1
 //     islands, topology (ring | fully connected | none), replacement (worst | random), period >= 1,
 //     migrants k >= 1 with every island's arrivals at most N / 2
@@ -113,6 +131,8 @@ private:
     MigrationPlan plan_migration() const;
     void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
                           std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs);
+    std::vector<bool> chain();
+    std::vector<std::uint32_t> move_bases();
     void follow_motion();
     bool checkpoint_due() const;
     TrialResult trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const;
@@ -126,6 +146,7 @@ private:
     std::uint32_t islands_ = 0;         // islands of each problem in this process
     std::uint32_t first_island_ = 0;    // the global index of this process's first island
     std::uint64_t fingerprint_ = 0;
+    bool chains_learned_ = false;       // the walk, clustered, Chaining::learned
     std::unique_ptr<Batch> batch_;
     std::uint32_t generation_ = 0;
     std::vector<PopulationState> states_;

@@ -33,6 +33,14 @@ Layout parse_layout(const std::string& name) {
 
 std::string to_string(Layout layout) { return layout == Layout::clustered ? "clustered" : "whole"; }
 
+Chaining parse_chaining(const std::string& name) {
+    if (name == "learned") return Chaining::learned;
+    if (name == "original") return Chaining::original;
+    throw InputError("unknown chaining '" + name + "' (expected learned or original)");
+}
+
+std::string to_string(Chaining chaining) { return chaining == Chaining::learned ? "learned" : "original"; }
+
 std::uint32_t Config::kept() const { return std::uint32_t(std::lround(keep_fraction * population)); }
 
 void Config::validate() const {
@@ -60,6 +68,11 @@ void Config::validate() const {
         throw InputError("ga: " + std::to_string(islands.islands) + " islands do not divide over " +
                          std::to_string(exchange->ranks()) + " ranks");
     }
+    // Each process would chain on its own best islands, and migrants would arrive costed from another base.
+    if (exchange && exchange->ranks() > 1 && chaining == Chaining::learned && layout == Layout::clustered) {
+        throw InputError("ga: learned chaining needs every island of a problem in one process; over MPI ranks use "
+                         "the original chaining");
+    }
     if (!checkpoint_path.empty()) {
         if (checkpoint_every < 1) throw InputError("ga: checkpoints must be written at least every 1 generation");
         const std::filesystem::path folder = std::filesystem::absolute(checkpoint_path).parent_path();
@@ -70,7 +83,7 @@ void Config::validate() const {
 }
 
 Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs,
-                    std::uint32_t islands) {
+                    std::uint32_t islands, Chaining chaining) {
     const std::uint32_t t_count = reference.transforms();
     Targets targets;
     targets.transforms = t_count;
@@ -83,13 +96,17 @@ Targets targets_for(const motion::Reference& reference, Layout layout, CostKind 
         return targets;
     }
     targets.genes = t_count;
-    for (std::uint32_t f = 0; f < reference.frames; ++f) {
-        for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(f == 0 ? reference.start[t] : reference.value(f - 1, t));
-        for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(reference.value(f, t));
+    const std::uint32_t row_sets = chaining == Chaining::learned ? runs : 1;
+    for (std::uint32_t set = 0; set < row_sets; ++set) {
+        for (std::uint32_t f = 0; f < reference.frames; ++f) {
+            for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(f == 0 ? reference.start[t] : reference.value(f - 1, t));
+            for (std::uint32_t t = 0; t < t_count; ++t) targets.rows.push_back(reference.value(f, t));
+        }
     }
     for (std::uint32_t run = 0; run < runs; ++run)
         for (std::uint32_t f = 0; f < reference.frames; ++f)
-            for (std::uint32_t island = 0; island < islands; ++island) targets.row_of_population.push_back(f);
+            for (std::uint32_t island = 0; island < islands; ++island)
+                targets.row_of_population.push_back(chaining == Chaining::learned ? run * reference.frames + f : f);
     return targets;
 }
 

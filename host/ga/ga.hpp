@@ -26,6 +26,13 @@ enum class Layout { clustered, whole_motion };
 Layout parse_layout(const std::string& name);
 std::string to_string(Layout layout);
 
+// What a cluster (clustered layout) starts from. Learned: the pose its run's best chromosomes reach through the
+// cluster before it, moved after every generation (the paper's chaining, which drifts only as far as its costs
+// show). Original: the original pose of the frame before it, fixed, so residuals add up unseen.
+enum class Chaining { learned, original };
+Chaining parse_chaining(const std::string& name);
+std::string to_string(Chaining chaining);
+
 // One cell of the paper's tables.
 struct Setting {
     Pairing pairing = Pairing::random;
@@ -44,6 +51,7 @@ struct Config {
     double acceptable_cost = 1.5;           // AC: a population stops once its best cost is below it
     std::uint32_t max_generations = 100;    // MI
     Layout layout = Layout::clustered;
+    Chaining chaining = Chaining::original;   // the clustered layout's; the main job (popengine learn) learns it
     CostKind cost = CostKind::mean_absolute;
     std::uint64_t seed = 1;
     // After every generation, read each population's best chromosome back to follow the trials' motion error
@@ -120,9 +128,10 @@ using Progress = std::function<void(std::uint32_t, std::uint32_t)>;
 Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress = {});
 Result run(Backend& backend, const Problem& problem, const Config& config, const Progress& progress = {});
 
-// The targets the layout measures chromosomes against: clustered, row f starts from the original pose of frame
-// f - 1 (the start pose for f = 0) and compares with frame f; whole motion, one row from the start pose.
+// The targets the layout measures chromosomes against: clustered, the row of frame f starts from the original
+// pose of frame f - 1 (the start pose for f = 0) and compares with frame f; whole motion, one row from the start
+// pose. Learned chaining gives every run its own F rows (row run x F + f), whose bases the engine then moves.
 Targets targets_for(const motion::Reference& reference, Layout layout, CostKind cost, std::uint32_t runs,
-                    std::uint32_t islands = 1);
+                    std::uint32_t islands = 1, Chaining chaining = Chaining::original);
 
 }  // namespace pe::ga

@@ -1,0 +1,187 @@
+// The GA's learned chaining (issue 14 point 5): each cluster is costed from the pose its run's best chromosomes
+// reach through the cluster before it. Checked against costs recomputed here from the reported best chromosomes,
+// between the backends bit for bit, across a checkpoint, and by the drift it removes on the bundled walk.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "errors.hpp"
+#include "ga/engine.hpp"
+#include "ga/ga.hpp"
+#include "motion/bundled.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using pe::ga::Chaining;
+using pe::ga::Config;
+
+Config chained_config(Chaining chaining) {
+    Config config;
+    config.population = 24;
+    config.settings = {{pe::ga::Pairing::random, pe::ga::Mating::blend}, {pe::ga::Pairing::tournament, pe::ga::Mating::two_point}};
+    config.trials = 2;
+    config.max_generations = 8;
+    config.acceptable_cost = 0.0;
+    config.chaining = chaining;
+    config.seed = 77;
+    return config;
+}
+
+// Cluster f's cost recomputed from the trial's best chromosomes, in double: mean_t |base_f + x_f - original_f|,
+// base_f = start + the best increments of clusters 0 .. f - 1 (learned) or the original pose of frame f - 1.
+std::vector<double> oracle_cluster_costs(const pe::motion::Reference& reference, const pe::ga::TrialResult& trial,
+                                         Chaining chaining) {
+    const std::uint32_t t_count = reference.transforms();
+    std::vector<double> pose(reference.start.begin(), reference.start.end());
+    std::vector<double> costs;
+    for (std::uint32_t f = 0; f < reference.frames; ++f) {
+        if (chaining == Chaining::original && f > 0)
+            for (std::uint32_t t = 0; t < t_count; ++t) pose[t] = reference.value(f - 1, t);
+        double sum = 0;
+        for (std::uint32_t t = 0; t < t_count; ++t) {
+            pose[t] += trial.best_genes[std::size_t(f) * t_count + t];
+            sum += std::abs(pose[t] - reference.value(f, t));
+        }
+        costs.push_back(sum / t_count);
+    }
+    return costs;
+}
+
+// Every cluster's reported best cost is its best chromosome's cost from the chained bases, and so the trial's
+// cost is its learned motion's error; the original bases give other costs, so the check can fail.
+TEST(GaChaining, ClusterCostsAreMeasuredFromTheChainedBestPose) {
+    const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
+    auto cpu = pe::make_cpu_backend(0);
+    const Config config = chained_config(Chaining::learned);
+    const pe::ga::Result result = pe::ga::run(*cpu, reference, config);
+    double largest_gap_to_original = 0;
+    for (std::size_t r = 0; r < result.trials.size(); ++r) {
+        const pe::ga::TrialResult& trial = result.trials[r];
+        const std::vector<double> learned = oracle_cluster_costs(reference, trial, Chaining::learned);
+        const std::vector<double> original = oracle_cluster_costs(reference, trial, Chaining::original);
+        for (std::uint32_t f = 0; f < reference.frames; ++f) {
+            const float reported = result.populations[r * reference.frames + f].best_cost;   // one island
+            EXPECT_NEAR(reported, learned[f], 1e-4 * std::max(1.0, learned[f])) << "trial " << r << " cluster " << f;
+            largest_gap_to_original = std::max(largest_gap_to_original, std::abs(reported - original[f]));
+        }
+        EXPECT_NEAR(trial.cost, trial.motion_error, 1e-4 * std::max(1.0f, trial.motion_error)) << "trial " << r;
+    }
+    EXPECT_GT(largest_gap_to_original, 1e-2);
+}
+
+// The original chaining keeps the fixed bases: the same oracle with the original pose of frame f - 1.
+TEST(GaChaining, OriginalChainingCostsFromTheOriginalPreviousFrame) {
+    const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
+    auto cpu = pe::make_cpu_backend(0);
+    const pe::ga::Result result = pe::ga::run(*cpu, reference, chained_config(Chaining::original));
+    for (std::size_t r = 0; r < result.trials.size(); ++r) {
+        const std::vector<double> original = oracle_cluster_costs(reference, result.trials[r], Chaining::original);
+        for (std::uint32_t f = 0; f < reference.frames; ++f)
+            EXPECT_NEAR(result.populations[r * reference.frames + f].best_cost, original[f], 1e-4 * std::max(1.0, original[f]));
+    }
+}
+
+// With AC, a run ends only when every cluster is below AC against the final bases (or at MI): a stopped cluster
+// whose base moves is judged again.
+TEST(GaChaining, StoppingIsJudgedAgainstTheFinalBases) {
+    const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
+    auto cpu = pe::make_cpu_backend(0);
+    Config config = chained_config(Chaining::learned);
+    config.acceptable_cost = 2.0;
+    config.max_generations = 60;
+    const pe::ga::Result result = pe::ga::run(*cpu, reference, config);
+    for (std::size_t r = 0; r < result.trials.size(); ++r) {
+        const std::vector<double> costs = oracle_cluster_costs(reference, result.trials[r], Chaining::learned);
+        for (std::uint32_t f = 0; f < reference.frames; ++f) {
+            const pe::ga::PopulationResult& population = result.populations[r * reference.frames + f];
+            EXPECT_TRUE(costs[f] < config.acceptable_cost + 1e-4 || population.generations == config.max_generations)
+                << "trial " << r << " cluster " << f << ": cost " << costs[f] << " after " << population.generations;
+        }
+    }
+}
+
+void expect_bitwise_equal(const pe::ga::Result& a, const pe::ga::Result& b) {
+    ASSERT_EQ(a.populations.size(), b.populations.size());
+    for (std::size_t p = 0; p < a.populations.size(); ++p) {
+        EXPECT_EQ(a.populations[p].generations, b.populations[p].generations) << "population " << p;
+        EXPECT_EQ(a.populations[p].best_cost_curve, b.populations[p].best_cost_curve) << "population " << p;
+    }
+    ASSERT_EQ(a.trials.size(), b.trials.size());
+    for (std::size_t t = 0; t < a.trials.size(); ++t) {
+        EXPECT_EQ(a.trials[t].best_genes, b.trials[t].best_genes) << "trial " << t;
+        EXPECT_EQ(a.trials[t].learned.values, b.trials[t].learned.values) << "trial " << t;
+    }
+    EXPECT_EQ(a.evaluations, b.evaluations);
+    EXPECT_EQ(a.bytes_from_backend, b.bytes_from_backend);
+}
+
+// lavapipe and the CPU backend (both without fused multiply-adds) agree bit for bit, islands included.
+TEST(GaChaining, CpuAndVulkanAgreeBitForBit) {
+    const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
+    Config config = chained_config(Chaining::learned);
+    config.islands.islands = 2;
+    config.islands.period = 3;
+    config.acceptable_cost = 1.0;   // stops and restarts too
+    auto cpu = pe::make_cpu_backend(0);
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    expect_bitwise_equal(pe::ga::run(*cpu, reference, config), pe::ga::run(*vulkan, reference, config));
+}
+
+// A resumed engine rebuilds the bases from the checkpoint's best chromosomes and ends where the uninterrupted one
+// ends; a checkpoint of the other chaining is refused.
+TEST(GaChaining, ResumesAndRefusesTheOtherChaining) {
+    const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
+    auto cpu = pe::make_cpu_backend(0);
+    const pe::test::TemporaryFolder folder("ga_chaining");
+    const std::string path = (folder.path() / "run.ckpt").string();
+    Config config = chained_config(Chaining::learned);
+    pe::ga::Engine whole(*cpu, reference, config);
+    while (!whole.done()) {
+        whole.step();
+        if (whole.generation() == 3) whole.checkpoint(path);
+    }
+    config.resume_from = path;
+    pe::ga::Engine resumed(*cpu, reference, config);
+    while (!resumed.done()) resumed.step();
+    expect_bitwise_equal(whole.result(), resumed.result());
+    config.chaining = Chaining::original;
+    EXPECT_THROW(pe::ga::Engine(*cpu, reference, config), pe::InputError);
+}
+
+// Mean |learned - original| of the pelvis height (Hips.Yposition) over the clip, relative to its range.
+double hip_height_error(const pe::motion::Reference& reference, const pe::motion::Reference& learned) {
+    const auto channel = std::find(reference.channels.begin(), reference.channels.end(), "Hips.Yposition");
+    const auto t = std::uint32_t(channel - reference.channels.begin());
+    double low = 1e30, high = -1e30, error = 0;
+    for (std::uint32_t f = 0; f < reference.frames; ++f) {
+        low = std::min<double>(low, reference.value(f, t));
+        high = std::max<double>(high, reference.value(f, t));
+        error += std::abs(learned.value(f, t) - reference.value(f, t));
+    }
+    return error / reference.frames / (high - low);
+}
+
+// The issue's drift: the bundled walk's hip height off by several of its ranges with the original chaining,
+// within half its range (its done-when) with the learned one, at the paper's N, MI and AC.
+TEST(GaChaining, TheBundledWalkNoLongerDrifts) {
+    const pe::motion::Reference reference = pe::motion::extract_reference(pe::motion::bundled_walk());
+    auto cpu = pe::make_cpu_backend(0);
+    Config config;
+    config.trials = 25;
+    config.chaining = Chaining::original;
+    const pe::ga::Result original = pe::ga::run(*cpu, reference, config);
+    config.chaining = Chaining::learned;
+    const pe::ga::Result learned = pe::ga::run(*cpu, reference, config);
+    double before = 0, after = 0;
+    for (std::uint32_t r = 0; r < config.trials; ++r) {
+        before += hip_height_error(reference, original.trials[r].learned) / config.trials;
+        after += hip_height_error(reference, learned.trials[r].learned) / config.trials;
+    }
+    std::cout << "hip height error / range: original chaining " << before << ", learned " << after << "\n";
+    EXPECT_LT(after, 0.5);
+    EXPECT_LT(after, before);
+}
+
+}  // namespace
