@@ -5,6 +5,8 @@
 //   experiments.md     the tables printed
 //   figure8.csv/.svg   error per iteration, GA vs QL
 //   table2_cost.svg    Table 2's mean best cost per generation, by mating (clustered layout)
+// With --paper, only Tables 2 and 3 and Figure 8, into paper.json and paper.md (the figures as above).
+// The GA chains each cluster on the learned pose (ga::Chaining::learned), the paper's chaining.
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -47,6 +49,8 @@ struct Options {
     std::string out = "bench/results";
     int repeats = 3;
     bool quick = false;   // small sizes only: a smoke run of every section
+    bool paper = false;   // Tables 2, 3 and Figure 8 only
+    int trials = 0;       // per table cell; 0: 25, --quick 2
 };
 
 struct Machine {
@@ -169,6 +173,7 @@ ga::Config table_config(const PaperTable& paper, ga::Layout layout, std::uint32_
     config.acceptable_cost = 1.5;
     config.trials = trials;
     config.layout = layout;
+    config.chaining = ga::Chaining::learned;
     config.settings.clear();
     for (ga::Pairing pairing : kPairings)
         for (ga::Mating mating : kMatings) config.settings.push_back({pairing, mating});
@@ -234,6 +239,7 @@ ga::Config paper_ga_config(std::uint32_t max_generations) {
     config.settings = {{ga::Pairing::cost_weighted, ga::Mating::blend}};
     config.max_generations = max_generations;
     config.acceptable_cost = 1.5;
+    config.chaining = ga::Chaining::learned;
     return config;
 }
 
@@ -353,84 +359,87 @@ int run_experiments(const Options& options) {
        << reference.transforms() << " transforms).\n";
 
     // The physical limit first, on a quiet process: 1 GiB arrays, 2 threads.
-    const Bandwidth bandwidth = measure_bandwidth(std::size_t(1) << 30, 2, options.repeats);
-    md << "\n## Memory bandwidth (STREAM-like, 1 GiB arrays, 2 threads)\n\n| read | triad |\n|---|---|\n| "
-       << fixed(bandwidth.read_bytes_per_second / 1e9, 1) << " GB/s | " << fixed(bandwidth.triad_bytes_per_second / 1e9, 1)
-       << " GB/s |\n";
-    std::cerr << "popengine_experiments: bandwidth done\n";
+    const Bandwidth bandwidth = options.paper ? Bandwidth{} : measure_bandwidth(std::size_t(1) << 30, 2, options.repeats);
+    std::vector<ThroughputRow> throughput;
+    std::vector<ElapsedRow> latency, elapsed;
+    std::ostringstream later;
+    if (!options.paper) {
+        md << "\n## Memory bandwidth (STREAM-like, 1 GiB arrays, 2 threads)\n\n| read | triad |\n|---|---|\n| "
+           << fixed(bandwidth.read_bytes_per_second / 1e9, 1) << " GB/s | " << fixed(bandwidth.triad_bytes_per_second / 1e9, 1)
+           << " GB/s |\n";
+        std::cerr << "popengine_experiments: bandwidth done\n";
 
-    const std::vector<ThroughputRow> throughput = measure_throughput(backends, reference, options);
-    const double bytes_per_evaluation = 3.0 * reference.frames * reference.transforms() * 4;
-    const double bound = bandwidth.triad_bytes_per_second / bytes_per_evaluation;
-    md << "\n## Whole GA runs: evaluations/s vs N (whole motion, G = 150, generation loop)\n\n"
-       << "Evaluations/s of the generation loop (children bred and costed per second); popengine's whole `ga::run`"
-       << " (initial population of 3N evaluations, set-up and allocation included) in brackets. Bandwidth bound: a"
-       << " child reads two parents and writes itself, 3 x 150 x 4 bytes, so the triad allows " << si(bound)
-       << " evaluations/s.\n\n| engine | generations |";
-    for (const ThroughputRow& row : throughput) md << " N = " << row.population << " |";
-    md << "\n|---|---|";
-    for (std::size_t i = 0; i < throughput.size(); ++i) md << "---|";
-    std::vector<std::string> engines;
-    for (Backend* backend : backends) engines.push_back("popengine " + backend->name());
-    engines.insert(engines.end(), {"plain C++ loop", "pagmo2 sga"});
-    for (const std::string& engine : engines) {
-        md << "\n| " << engine << " | ";
-        for (const ThroughputRow& row : throughput) md << (row.generations.count(engine) ? std::to_string(row.generations.at(engine)) + " " : "");
-        md << "|";
-        for (const ThroughputRow& row : throughput) {
-            if (!row.loop_rate.count(engine)) {
-                md << " - |";
-                continue;
-            }
-            md << " " << si(row.loop_rate.at(engine));
-            if (row.run_rate.count(engine)) md << " (" << si(row.run_rate.at(engine)) << ")";
-            md << " |";
-        }
-    }
-    md << "\n\nRatios popengine / peer (generation loops), and popengine's fraction of the bandwidth bound:\n\n| ratio |";
-    for (const ThroughputRow& row : throughput) md << " N = " << row.population << " |";
-    md << "\n|---|";
-    for (std::size_t i = 0; i < throughput.size(); ++i) md << "---|";
-    for (Backend* backend : backends) {
-        const std::string ours = "popengine " + backend->name();
-        for (const std::string peer : {"plain C++ loop", "pagmo2 sga"}) {
-            md << "\n| " << ours << " / " << peer << " |";
+        throughput = measure_throughput(backends, reference, options);
+        const double bytes_per_evaluation = 3.0 * reference.frames * reference.transforms() * 4;
+        const double bound = bandwidth.triad_bytes_per_second / bytes_per_evaluation;
+        md << "\n## Whole GA runs: evaluations/s vs N (whole motion, G = 150, generation loop)\n\n"
+           << "Evaluations/s of the generation loop (children bred and costed per second); popengine's whole `ga::run`"
+           << " (initial population of 3N evaluations, set-up and allocation included) in brackets. Bandwidth bound: a"
+           << " child reads two parents and writes itself, 3 x 150 x 4 bytes, so the triad allows " << si(bound)
+           << " evaluations/s.\n\n| engine | generations |";
+        for (const ThroughputRow& row : throughput) md << " N = " << row.population << " |";
+        md << "\n|---|---|";
+        for (std::size_t i = 0; i < throughput.size(); ++i) md << "---|";
+        std::vector<std::string> engines;
+        for (Backend* backend : backends) engines.push_back("popengine " + backend->name());
+        engines.insert(engines.end(), {"plain C++ loop", "pagmo2 sga"});
+        for (const std::string& engine : engines) {
+            md << "\n| " << engine << " | ";
+            for (const ThroughputRow& row : throughput) md << (row.generations.count(engine) ? std::to_string(row.generations.at(engine)) + " " : "");
+            md << "|";
             for (const ThroughputRow& row : throughput) {
-                if (row.loop_rate.count(ours) && row.loop_rate.count(peer)) {
-                    md << " " << fixed(row.loop_rate.at(ours) / row.loop_rate.at(peer), 1) << "x |";
-                } else {
+                if (!row.loop_rate.count(engine)) {
                     md << " - |";
+                    continue;
+                }
+                md << " " << si(row.loop_rate.at(engine));
+                if (row.run_rate.count(engine)) md << " (" << si(row.run_rate.at(engine)) << ")";
+                md << " |";
+            }
+        }
+        md << "\n\nRatios popengine / peer (generation loops), and popengine's fraction of the bandwidth bound:\n\n| ratio |";
+        for (const ThroughputRow& row : throughput) md << " N = " << row.population << " |";
+        md << "\n|---|";
+        for (std::size_t i = 0; i < throughput.size(); ++i) md << "---|";
+        for (Backend* backend : backends) {
+            const std::string ours = "popengine " + backend->name();
+            for (const std::string peer : {"plain C++ loop", "pagmo2 sga"}) {
+                md << "\n| " << ours << " / " << peer << " |";
+                for (const ThroughputRow& row : throughput) {
+                    if (row.loop_rate.count(ours) && row.loop_rate.count(peer)) {
+                        md << " " << fixed(row.loop_rate.at(ours) / row.loop_rate.at(peer), 1) << "x |";
+                    } else {
+                        md << " - |";
+                    }
                 }
             }
+            md << "\n| " << ours << " / bandwidth bound |";
+            for (const ThroughputRow& row : throughput) {
+                md << (row.loop_rate.count(ours) ? " " + fixed(100.0 * row.loop_rate.at(ours) / bound, 1) + "% |" : " - |");
+            }
         }
-        md << "\n| " << ours << " / bandwidth bound |";
-        for (const ThroughputRow& row : throughput) {
-            md << (row.loop_rate.count(ours) ? " " + fixed(100.0 * row.loop_rate.at(ours) / bound, 1) + "% |" : " - |");
-        }
-    }
-    md << "\n";
-    std::cout << md.str() << std::flush;
-    std::ostringstream later;
+        md << "\n";
+        std::cout << md.str() << std::flush;
 
-    // The single N = 320 x 100-generation run end to end, warm (pipelines built, shader cache filled above).
-    std::vector<ElapsedRow> latency;
-    later << "\n## One N = 320 x 100-generation run, end to end (ga::run, AC = 0 so all 100 generations run)\n\n"
-          << "| layout | backend | ms (median of " << std::max(options.repeats, 5) << ") |\n|---|---|---|\n";
-    for (const ga::Layout layout : {ga::Layout::whole_motion, ga::Layout::clustered}) {
-        for (Backend* backend : backends) {
-            ga::Config config = throughput_config(320, 100);
-            config.layout = layout;
-            ga::run(*backend, reference, config);
-            std::vector<double> ms;
-            for (int r = 0; r < std::max(options.repeats, 5); ++r) ms.push_back(ga::run(*backend, reference, config).seconds * 1e3);
-            const std::string what = ga::to_string(layout) + " (" + (layout == ga::Layout::clustered ? "25 x 6" : "1 x 150") + " genes)";
-            latency.push_back({"ga", what, backend->name(), median(ms), 0});
-            later << "| " << what << " | " << backend->name() << " | " << fixed(median(ms), 1) << " |\n";
+        // The single N = 320 x 100-generation run end to end, warm (pipelines built, shader cache filled above).
+        later << "\n## One N = 320 x 100-generation run, end to end (ga::run, AC = 0 so all 100 generations run)\n\n"
+              << "| layout | backend | ms (median of " << std::max(options.repeats, 5) << ") |\n|---|---|---|\n";
+        for (const ga::Layout layout : {ga::Layout::whole_motion, ga::Layout::clustered}) {
+            for (Backend* backend : backends) {
+                ga::Config config = throughput_config(320, 100);
+                config.layout = layout;
+                ga::run(*backend, reference, config);
+                std::vector<double> ms;
+                for (int r = 0; r < std::max(options.repeats, 5); ++r) ms.push_back(ga::run(*backend, reference, config).seconds * 1e3);
+                const std::string what = ga::to_string(layout) + " (" + (layout == ga::Layout::clustered ? "25 x 6" : "1 x 150") + " genes)";
+                latency.push_back({"ga", what, backend->name(), median(ms), 0});
+                later << "| " << what << " | " << backend->name() << " | " << fixed(median(ms), 1) << " |\n";
+            }
         }
     }
 
     // Tables 2 and 3 as one batch each, clustered (the paper's layout) and whole motion, on every backend.
-    const std::uint32_t trials = options.quick ? 2 : 25;
+    const std::uint32_t trials = options.trials ? std::uint32_t(options.trials) : options.quick ? 2 : 25;
     std::vector<TableRun> tables;
     later << "\n## The paper's Tables 2 and 3: 5 pairings x 3 matings x " << trials << " trials, one batch each\n";
     for (const PaperTable& paper : kPaperTables) {
@@ -466,25 +475,26 @@ int run_experiments(const Options& options) {
     }
 
     // Table 4: elapsed real time of QL (1 character, 20 iterations x 40 steps) and of the GA (N = 500).
-    std::vector<ElapsedRow> elapsed;
-    const int elapsed_repeats = std::max(options.repeats, 5);
-    later << "\n## Table 4: elapsed real time (median of " << elapsed_repeats << ", whole run end to end)\n\n"
-          << "| method | parameters | backend | ms | paper ms |\n|---|---|---|---|---|\n";
-    for (Backend* backend : backends) {
-        std::vector<double> ql_ms, ga_ms;
-        ql::run(*backend, reference, paper_ql_config());
-        for (int r = 0; r < elapsed_repeats; ++r) {
-            const auto started = Clock::now();
+    if (!options.paper) {
+        const int elapsed_repeats = std::max(options.repeats, 5);
+        later << "\n## Table 4: elapsed real time (median of " << elapsed_repeats << ", whole run end to end)\n\n"
+              << "| method | parameters | backend | ms | paper ms |\n|---|---|---|---|---|\n";
+        for (Backend* backend : backends) {
+            std::vector<double> ql_ms, ga_ms;
             ql::run(*backend, reference, paper_ql_config());
-            ql_ms.push_back(seconds_since(started) * 1e3);
-            ga_ms.push_back(ga::run(*backend, reference, paper_ga_config(100)).seconds * 1e3);
+            for (int r = 0; r < elapsed_repeats; ++r) {
+                const auto started = Clock::now();
+                ql::run(*backend, reference, paper_ql_config());
+                ql_ms.push_back(seconds_since(started) * 1e3);
+                ga_ms.push_back(ga::run(*backend, reference, paper_ga_config(100)).seconds * 1e3);
+            }
+            elapsed.push_back({"QL", "1 character, 20 iterations x 40 steps", backend->name(), median(ql_ms), 3620});
+            elapsed.push_back({"GA", "N = 500, cost weighted + blending, clustered, MI = 100, AC = 1.5", backend->name(), median(ga_ms), 3520});
         }
-        elapsed.push_back({"QL", "1 character, 20 iterations x 40 steps", backend->name(), median(ql_ms), 3620});
-        elapsed.push_back({"GA", "N = 500, cost weighted + blending, clustered, MI = 100, AC = 1.5", backend->name(), median(ga_ms), 3520});
-    }
-    for (const ElapsedRow& row : elapsed) {
-        later << "| " << row.method << " | " << row.parameters << " | " << row.backend << " | " << fixed(row.milliseconds, 2)
-              << " | " << row.paper_milliseconds << " |\n";
+        for (const ElapsedRow& row : elapsed) {
+            later << "| " << row.method << " | " << row.parameters << " | " << row.backend << " | " << fixed(row.milliseconds, 2)
+                  << " | " << row.paper_milliseconds << " |\n";
+        }
     }
 
     // Figure 8: error per iteration, the GA (one trial, 20 generations) vs QL (one character, 20 iterations).
@@ -493,12 +503,17 @@ int run_experiments(const Options& options) {
     figure_ga.acceptable_cost = 0.0;   // every generation runs, as every QL iteration does
     const std::vector<float> ga_curve = ga::run(*backends[0], reference, figure_ga).trials[0].motion_error_curve;
     const std::vector<double> ql_curve = ql::run(*backends[0], reference, paper_ql_config()).error_mean;
+    // The paper's Figure 8 sums |learned - original| over every frame and channel: the mean x F x T.
+    const double values = double(reference.frames) * reference.transforms();
     {
         std::ostringstream csv;
-        csv << "iteration,ga_motion_error,ql_error\n";
+        csv << "iteration,ga_motion_error,ql_error,ga_error_sum,ql_error_sum\n";
         for (std::size_t i = 0; i < ga_curve.size(); ++i) {
+            const bool ql = i >= 1 && i <= ql_curve.size();
             csv << i << "," << ga_curve[i] << ",";
-            if (i >= 1 && i <= ql_curve.size()) csv << ql_curve[i - 1];
+            if (ql) csv << ql_curve[i - 1];
+            csv << "," << ga_curve[i] * values << ",";
+            if (ql) csv << ql_curve[i - 1] * values;
             csv << "\n";
         }
         write_text(options.out + "/figure8.csv", csv.str());
@@ -512,25 +527,31 @@ int run_experiments(const Options& options) {
     }
     later << "\n## Figure 8: error per iteration (mean |learned - original| over 25 frames x 6 transforms)\n\n"
           << "GA: N = 500, cost weighted + blending, clustered, every generation run; QL: 1 character, 20 iterations x 40"
-          << " steps. The paper's values at the 20th step: GA 62, QL 96 (its units).\n\n| iteration | GA | QL |\n|---|---|---|\n";
+          << " steps. The paper's values at the 20th step: GA 62, QL 96 (its units, summed over its frames and"
+          << " channels).\n\n| iteration | GA mean | QL mean | GA sum | QL sum |\n|---|---|---|---|---|\n";
     for (std::size_t i = 1; i < ga_curve.size(); ++i) {
-        later << "| " << i << " | " << fixed(ga_curve[i], 3) << " | " << (i <= ql_curve.size() ? fixed(ql_curve[i - 1], 3) : "-") << " |\n";
+        const bool ql = i <= ql_curve.size();
+        later << "| " << i << " | " << fixed(ga_curve[i], 3) << " | " << (ql ? fixed(ql_curve[i - 1], 3) : "-") << " | "
+              << fixed(ga_curve[i] * values, 1) << " | " << (ql ? fixed(ql_curve[i - 1] * values, 1) : "-") << " |\n";
     }
     std::cout << later.str() << std::flush;
     md << later.str();
 
-    write_text(options.out + "/experiments.md", md.str());
-    write_json(options.out + "/experiments.json", machine, options, bandwidth.read_bytes_per_second,
+    const std::string name = options.paper ? "/paper" : "/experiments";
+    write_text(options.out + name + ".md", md.str());
+    write_json(options.out + name + ".json", machine, options, bandwidth.read_bytes_per_second,
                bandwidth.triad_bytes_per_second, throughput, latency, tables, elapsed, ga_curve, ql_curve);
-    std::cerr << "popengine_experiments: wrote " << options.out << "/experiments.{json,md}, figure8.{csv,svg}, table2_cost.svg\n";
+    std::cerr << "popengine_experiments: wrote " << options.out << name << ".{json,md}, figure8.{csv,svg}, table2_cost.svg\n";
     return 0;
 }
 
 void usage(std::ostream& out) {
-    out << "usage: popengine_experiments [--out DIR] [--repeats K] [--quick]\n"
+    out << "usage: popengine_experiments [--out DIR] [--repeats K] [--quick] [--paper] [--trials K]\n"
            "  --out DIR     where the results go (default bench/results)\n"
            "  --repeats K   runs per measurement, the median reported (default 3)\n"
-           "  --quick       N <= 10^4 and 2 trials per table: a smoke run of every section\n";
+           "  --quick       N <= 10^4 and 2 trials per table: a smoke run of every section\n"
+           "  --paper       only Tables 2 and 3 and Figure 8, into paper.{json,md}\n"
+           "  --trials K    trials per table cell (default 25, the paper's; --quick: 2)\n";
 }
 
 }  // namespace
@@ -545,10 +566,13 @@ int main(int argc, char** argv) {
             return 0;
         } else if (flag == "--quick") {
             options.quick = true;
-        } else if ((flag == "--out" || flag == "--repeats") && i + 1 < argc) {
+        } else if (flag == "--paper") {
+            options.paper = true;
+        } else if ((flag == "--out" || flag == "--repeats" || flag == "--trials") && i + 1 < argc) {
             const std::string value = argv[++i];
             if (flag == "--out") options.out = value;
-            else options.repeats = std::max(1, std::atoi(value.c_str()));
+            else if (flag == "--repeats") options.repeats = std::max(1, std::atoi(value.c_str()));
+            else options.trials = std::max(1, std::atoi(value.c_str()));
         } else {
             std::cerr << "popengine_experiments: unknown flag '" << flag << "'\n";
             pe::bench::usage(std::cerr);
