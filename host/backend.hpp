@@ -112,8 +112,8 @@ struct BackendLimits {
 
 // The backend ops timed by Backend::op_times(). init: score_initial_candidates and write_initial_population;
 // migrate: migrate and write_chromosomes (migrants, from this process or another); transfer: write_genes,
-// read_genes and read_chromosomes. Each public call is one call of its op; calls a backend makes to its own
-// ops inside another op count only as the outer op.
+// read_genes, read_chromosomes and set_target_rows. Each public call is one call of its op; calls a backend
+// makes to its own ops inside another op count only as the outer op.
 enum class Op { init, breed, evaluate, migrate, transfer };
 inline constexpr std::size_t kOpCount = 5;
 constexpr const char* to_string(Op op) {

@@ -181,6 +181,7 @@ public:
 
     // The kernels read the host's targets: replacing them is all there is to do.
     void set_target_rows(Batch& batch, std::span<const std::uint32_t> rows, std::span<const float> values) override {
+        const TimedOp timed(ops_, Op::transfer);
         batch.replace_target_rows(rows, values);
     }
 

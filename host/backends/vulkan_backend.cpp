@@ -168,6 +168,7 @@ public:
 
     // Row by row into the upload buffer the cost and breed shaders bind: T + G floats a row.
     void set_target_rows(Batch& batch, std::span<const std::uint32_t> rows, std::span<const float> values) override {
+        const TimedOp timed(ops_, Op::transfer);
         VulkanBatch& vb = as_vulkan(batch);
         batch.replace_target_rows(rows, values);
         const std::uint64_t stride = batch.targets().row_stride();
