@@ -21,17 +21,41 @@ set(POPENGINE_LANE_ISAS
     "avx2|AVX2|-mavx2 -mno-avx512f -Wno-psabi"
     "generic|x86-64|-mno-avx2 -mno-avx -mno-avx512f -Wno-psabi")
 
-function(popengine_add_problem target)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "" "NAME;KERNEL" "")
-  if(NOT arg_NAME MATCHES "^[a-z_][a-z0-9_]*$")
-    message(FATAL_ERROR "popengine_add_problem: NAME '${arg_NAME}' must be a lower-case C identifier")
+# The library's own problems: a consumer's of the same name would replace them in its program (its definition of
+# pe::problems::<id>() is found before the library's).
+set(POPENGINE_BUILTIN_PROBLEMS walk sphere rastrigin rosenbrock ackley)
+
+# Refuses, naming the problem, what popengine_add_problem could not build or would build wrong.
+function(popengine_check_problem target name kernel_path)
+  if(NOT name MATCHES "^[a-z_][a-z0-9_]*$")
+    message(FATAL_ERROR "popengine_add_problem: NAME '${name}' must be a lower-case C identifier")
   endif()
-  if(NOT arg_KERNEL)
-    message(FATAL_ERROR "popengine_add_problem(${arg_NAME}): KERNEL <header> is required")
+  # The name becomes a C++ namespace and function: no keyword of the lower-case kind a problem might be called.
+  set(keywords and auto bool break case catch char class const continue default delete do double else enum
+      explicit export extern false float for friend goto if inline int long mutable namespace new not operator or
+      private protected public register return short signed sizeof static struct switch template this throw true
+      try typedef typeid typename union unsigned using virtual void volatile while xor)
+  if(name IN_LIST keywords)
+    message(FATAL_ERROR "popengine_add_problem: NAME '${name}' is a C++ keyword")
   endif()
-  get_filename_component(kernel ${arg_KERNEL} ABSOLUTE)
+  if(name IN_LIST POPENGINE_BUILTIN_PROBLEMS AND NOT POPENGINE_BUILDING_LIBRARY)
+    message(FATAL_ERROR "popengine_add_problem: NAME '${name}' is a built-in problem's (${POPENGINE_BUILTIN_PROBLEMS})")
+  endif()
+  if(NOT TARGET ${target})
+    message(FATAL_ERROR "popengine_add_problem(${name}): no target '${target}'")
+  endif()
+  # The SPIR-V headers are custom-command outputs, which only targets of the same folder can use.
+  get_target_property(target_folder ${target} SOURCE_DIR)
+  if(NOT target_folder STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+    message(FATAL_ERROR "popengine_add_problem(${name}): call it in the CMakeLists.txt that creates '${target}' "
+                        "(${target_folder})")
+  endif()
+  if(NOT kernel_path)
+    message(FATAL_ERROR "popengine_add_problem(${name}): KERNEL <header> is required")
+  endif()
+  get_filename_component(kernel ${kernel_path} ABSOLUTE)
   if(NOT EXISTS ${kernel})
-    message(FATAL_ERROR "popengine_add_problem(${arg_NAME}): no kernel header ${kernel}")
+    message(FATAL_ERROR "popengine_add_problem(${name}): no kernel header ${kernel}")
   endif()
   foreach(variable POPENGINE_KERNEL_DIR POPENGINE_SHADER_DIR POPENGINE_LANES_SOURCE POPENGINE_LANES_INCLUDE_DIR
                    GLSLANG_VALIDATOR)
@@ -39,6 +63,12 @@ function(popengine_add_problem target)
       message(FATAL_ERROR "popengine_add_problem: ${variable} is not set (include popengine's package first)")
     endif()
   endforeach()
+endfunction()
+
+function(popengine_add_problem target)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "NAME;KERNEL" "")
+  popengine_check_problem("${target}" "${arg_NAME}" "${arg_KERNEL}")
+  get_filename_component(kernel ${arg_KERNEL} ABSOLUTE)
   set(id ${arg_NAME})
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/popengine_problem_${id})
 
@@ -70,8 +100,10 @@ function(popengine_add_problem target)
     set(lanes popengine_problem_${id}_${isa_namespace})
     add_library(${lanes} OBJECT ${POPENGINE_LANES_SOURCE})
     target_include_directories(${lanes} PRIVATE ${dir}/kernel ${POPENGINE_KERNEL_DIR} ${POPENGINE_LANES_INCLUDE_DIR})
-    # A problem's kernel need not use every argument of problem_gene.
-    target_compile_options(${lanes} PRIVATE ${POPENGINE_KERNEL_CXX_FLAGS} ${isa_flags} -Wno-unused-parameter)
+    # A problem's kernel need not use every argument of problem_gene. A build without a build type would compile
+    # the 16-lane kernels unoptimised, many times slower: -O2 then.
+    target_compile_options(${lanes} PRIVATE ${POPENGINE_KERNEL_CXX_FLAGS} ${isa_flags} -Wno-unused-parameter
+                                            $<$<CONFIG:>:-O2>)
     target_compile_definitions(${lanes} PRIVATE POPENGINE_PROBLEM=${id} POPENGINE_LANE_ISA=${isa_namespace}
                                POPENGINE_LANE_ISA_NAME="${isa_name}")
     set_target_properties(${lanes} PROPERTIES CXX_STANDARD 20 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF

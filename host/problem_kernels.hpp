@@ -4,9 +4,6 @@
 #pragma once
 #include <cstdint>
 #include <span>
-#include <string>
-#include <string_view>
-#include <vector>
 
 namespace pe {
 
@@ -14,6 +11,8 @@ namespace cpu_lanes {
 struct LaneKernels;
 }
 
+// Held by address (Targets::problem, the Vulkan backend's shaders per problem): one must live as long as the
+// program, as popengine_add_problem's do (function-local statics).
 struct ProblemKernels {
     const char* name;
     std::span<const std::uint32_t> cost;      // shaders/cost.comp with this problem

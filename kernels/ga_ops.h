@@ -11,7 +11,7 @@
 //   void problem_gene(GA_CONTEXT_PARAM KERNEL_INOUT(ProblemCost) cost, uint i, uint t, lane_float gene)
 //                                 gene i, called for i = 0 .. GA_GENES - 1 in order; t = i % GA_TRANSFORMS
 //   lane_float problem_finish(GA_CONTEXT_PARAM ProblemCost cost)
-// and may read GA_GENES, GA_TRANSFORMS, GA_COST_KIND and PROBLEM_DATA.
+// and may read GA_GENES, GA_TRANSFORMS, GA_COST_KIND and PROBLEM_DATA (within the row the problem was given).
 //
 // The includer says where the data is (as kernels/ql.h's includers do):
 //   GA_GENES, GA_TRANSFORMS, GA_COST_KIND   uint: genes per chromosome, the gene loop's period (the walk's

@@ -1,6 +1,7 @@
 // Transcendental functions for problem kernels, built from + - * floor and exponent bits only, every step
 // KERNEL_PRECISE: a GPU's cos / exp and the C++ library's differ in the last bits, these give the same bits on
-// every backend that rounds single precision as IEEE 754 does (lavapipe and the CPU lane builds).
+// every backend whose + - * round single precision as IEEE 754 does (lavapipe and the CPU lane builds; a GPU's
+// division and sqrt, which the walk's and Ackley's costs use, need not be correctly rounded).
 #ifndef POPENGINE_KERNELS_PROBLEM_MATH_H
 #define POPENGINE_KERNELS_PROBLEM_MATH_H
 #include "common.h"

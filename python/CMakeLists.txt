@@ -53,5 +53,8 @@ if(POPENGINE_BUILD_TESTS)
     string(REGEX REPLACE "^test_" "" test_name ${test_name})
     add_test(NAME Python.${test_name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
     set_tests_properties(Python.${test_name} PROPERTIES TIMEOUT 600 ENVIRONMENT "${test_environment}")
+    if(test_name STREQUAL "install")
+      set_tests_properties(Python.${test_name} PROPERTIES RESOURCE_LOCK build_install)   # as Install.*
+    endif()
   endforeach()
 endif()

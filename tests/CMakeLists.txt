@@ -62,5 +62,7 @@ if(NOT POPENGINE_SANITIZE)
   add_test(NAME Install.ExampleBuildsAndRuns COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
            -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
            -DBACKENDS=cpu,vulkan -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
-  set_tests_properties(Install.ExampleBuildsAndRuns PROPERTIES TIMEOUT 600 COST 1000)
+  # Python.install installs this build tree too: one at a time (install_manifest.txt).
+  set_tests_properties(Install.ExampleBuildsAndRuns PROPERTIES TIMEOUT 600 COST 1000 RESOURCE_LOCK build_install
+                       ENVIRONMENT "LP_NUM_THREADS=0")
 endif()

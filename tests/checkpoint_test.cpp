@@ -148,8 +148,8 @@ TEST_F(Checkpoints, DamagedOrForeignCheckpointsAreRefused) {
     refused(flipped, same, "is corrupt: its checksum does not match");
     refused(good.substr(0, good.size() - 7), same, "is truncated or extended");
     std::string version = good;
-    version[8] = 2;   // the version follows the 8-byte magic
-    refused(version, same, "has format version 2; this popengine reads version 1");
+    version[8] = 1;   // the version follows the 8-byte magic
+    refused(version, same, "has format version 1; this popengine reads version 2");
     refused("not a checkpoint at all, but long enough to hold a header", same, "is not a popengine GA checkpoint");
     Config other_seed = same;
     other_seed.seed = 78;

@@ -185,6 +185,11 @@ std::vector<Case> conformance_cases() {
                              CostKind::mean_absolute, m.mating, m.blend_rate});
         }
     }
+    // Two-point crossover's short chromosomes, where the cuts cannot be drawn as for longer ones.
+    for (std::uint32_t genes : {1u, 2u, 3u}) {
+        cases.push_back({"breed_two_point_G" + std::to_string(genes), Op::breed, {2, 16, genes}, 1});
+        cases.back().mating = 0;
+    }
     const BatchShape whole{2, 64, 150};
     cases.push_back({"breed_no_mutation_whole", Op::breed, whole, 6, CostKind::mean_absolute, 2, -1.0f, 0.0});
     cases.push_back({"breed_every_gene_mutates_whole", Op::breed, whole, 6, CostKind::mean_absolute, 0, -1.0f, 1.0});

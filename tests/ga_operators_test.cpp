@@ -90,6 +90,38 @@ TEST(GaKernels, TwoPointCrossoverSwapsOneSegmentBetweenSiblings) {
     }
 }
 
+// Below G = 3 there are not two distinct cut points in 1 .. G - 1: G = 3 always swaps gene 1 (cuts 1 and 2),
+// G = 2 swaps gene 1, G = 1 nothing.
+TEST(GaKernels, TwoPointCrossoverOfShortChromosomes) {
+    for (auto& backend : both_backends()) {
+        for (std::uint32_t genes = 1; genes <= 3; ++genes) {
+            SCOPED_TRACE(testing::Message() << backend->name() << ", G = " << genes);
+            const pe::BatchShape shape{1, 4, genes};
+            auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, 1, 1, 3));
+            std::vector<float> parents;
+            for (std::uint32_t g = 0; g < genes; ++g) parents.push_back(1.0f + g);    // father
+            for (std::uint32_t g = 0; g < genes; ++g) parents.push_back(11.0f + g);   // mother
+            parents.resize(shape.chromosome_count() * genes, 0.0f);
+            backend->write_genes(*batch, parents);
+            pe::GaParameters parameters;
+            parameters.seed = 5;
+            parameters.populations = {{pe::kernel::MATING_TWO_POINT, -1.0f, 0, 0}};
+            parameters.mutation_skips = pe::mutation_skip_table(0.0, genes);
+            parameters.gene_ranges = {1.0f};
+            backend->set_ga_parameters(*batch, parameters);
+            const ChildRecord children[] = {{0, 2, 0, 1, 0}, {0, 3, 0, 1, 1}};
+            float costs[2];
+            backend->breed(*batch, 1, children, costs);
+            const std::vector<float> after = backend->read_genes(*batch);
+            for (std::uint32_t g = 0; g < genes; ++g) {
+                const bool swapped = g == 1;
+                EXPECT_EQ(after[2 * genes + g], swapped ? 11.0f + g : 1.0f + g) << "child gene " << g;
+                EXPECT_EQ(after[3 * genes + g], swapped ? 1.0f + g : 11.0f + g) << "sibling gene " << g;
+            }
+        }
+    }
+}
+
 TEST(GaKernels, BlendAtZeroOneAndHalf) {
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
@@ -196,6 +228,36 @@ TEST(GaKernels, MutatedGenesStayInTheirTransformsRange) {
             EXPECT_GE(after[i], -ranges[t]) << "gene " << i;
             EXPECT_LT(after[i], ranges[t]) << "gene " << i;
             largest[t] = std::max(largest[t], std::abs(after[i]));
+        }
+        for (std::uint32_t t = 0; t < transforms; ++t) EXPECT_GT(largest[t], 0.95f * ranges[t]) << "transform " << t;
+    }
+}
+
+// The initial population draws each transformation's genes in its own range too.
+TEST(GaKernels, InitialGenesStayInTheirTransformsRange) {
+    const std::uint32_t n = 300, genes = 12, transforms = 3;
+    const std::vector<float> ranges = {0.5f, 4.0f, 30.0f};
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const pe::BatchShape shape{1, n, genes};
+        auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, transforms, 1, 9));
+        pe::GaParameters parameters;
+        parameters.seed = 4;
+        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
+        parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
+        parameters.gene_ranges = ranges;
+        backend->set_ga_parameters(*batch, parameters);
+        std::vector<std::uint32_t> chosen(n);
+        for (std::uint32_t c = 0; c < n; ++c) chosen[c] = c;
+        std::vector<float> costs(n);
+        backend->write_initial_population(*batch, chosen, costs);
+        const std::vector<float> initial = backend->read_genes(*batch);
+        float largest[transforms] = {};
+        for (std::size_t i = 0; i < initial.size(); ++i) {
+            const std::uint32_t t = (i % genes) % transforms;
+            EXPECT_GE(initial[i], -ranges[t]) << "gene " << i;
+            EXPECT_LT(initial[i], ranges[t]) << "gene " << i;
+            largest[t] = std::max(largest[t], std::abs(initial[i]));
         }
         for (std::uint32_t t = 0; t < transforms; ++t) EXPECT_GT(largest[t], 0.95f * ranges[t]) << "transform " << t;
     }

@@ -29,7 +29,7 @@ std::vector<Flag> ga_flags() {
         {"pairing", Kind::text, "random", "top-bottom, random, rank-weighted, cost-weighted, tournament; a comma list or all"},
         {"mating", Kind::text, "blend", "crossover (two-point), uniform, blend; a comma list or all"},
         {"blend-rate", Kind::text, "per-gene", "b of the paper's Eq. 3 in [0, 1], or per-gene (drawn per gene)"},
-        {"mutation-rate", Kind::real, "0.05", "fraction of offspring genes redrawn in [-m, m]", 0, 1},
+        {"mutation-rate", Kind::real, "0.05", "fraction of offspring genes redrawn in [-m_t, m_t) (m_t: the channel's largest increment, or the benchmark's range)", 0, 1},
         {"tournament-size", Kind::integer, "2", "chromosomes drawn per tournament", 1, 1e6},
         {"ac", Kind::real, "1.5", "acceptable cost AC: a population stops below it (a benchmark's default: 0, never)", 0, 1e30},
         {"mi", Kind::integer, "100", "maximum generations MI", 1, 1e7},

@@ -76,7 +76,9 @@ Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size
 }  // namespace
 
 bool still_running(const PopulationResult& result, const Config& config) {
-    return !(result.best_cost < config.acceptable_cost) && result.generations < config.max_generations;
+    // AC 0 means never, also for a problem whose costs go below 0.
+    const bool reached = config.acceptable_cost > 0.0 && result.best_cost < config.acceptable_cost;
+    return !reached && result.generations < config.max_generations;
 }
 
 namespace {
@@ -123,6 +125,8 @@ std::uint64_t fingerprint(const Config& config, const Problem& problem) {
     Writer out;
     put_config(out, config);
     out.put_string(problem.kernels->name);
+    // The kernel itself, so that an edited problem under the same name does not resume an old run.
+    out.put_vector(std::vector<std::uint32_t>(problem.kernels->breed.begin(), problem.kernels->breed.end()));
     out.put(problem.genes);
     out.put(problem.gene_range);
     out.put_vector(problem.data);

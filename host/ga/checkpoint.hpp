@@ -17,7 +17,9 @@
 
 namespace pe::ga {
 
-inline constexpr std::uint32_t kCheckpointVersion = 1;
+// 2: per-transformation gene ranges, distinct crossover cuts and the chaining changed how a run goes on, so a
+// version 1 checkpoint would resume into another run than the one that wrote it.
+inline constexpr std::uint32_t kCheckpointVersion = 2;
 
 // A population's host-side state: its costs and whether it still evolves.
 struct PopulationState {

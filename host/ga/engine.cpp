@@ -105,7 +105,8 @@ void record_best(PopulationState& state, const Config& config, std::uint32_t gen
 // Each problem's (setting, trial, cluster) best island by its current costs: the population that stands for it
 // in the results and in learned chaining.
 std::vector<std::uint32_t> best_islands(const std::vector<PopulationState>& states, std::uint32_t islands) {
-    const auto best_of = [&](std::uint32_t p) { return states[p].costs[states[p].order[0]]; };
+    // In rank order, so a NaN best never wins.
+    const auto best_of = [&](std::uint32_t p) { return rank_key(states[p].costs[states[p].order[0]], 0) >> 32; };
     std::vector<std::uint32_t> best;
     for (std::uint32_t first = 0; first < states.size(); first += islands) {
         std::uint32_t chosen = first;
@@ -208,11 +209,11 @@ std::vector<float> gene_ranges_of(const motion::Reference& reference) {
     if (reference.frames == 0 || reference.transforms() == 0) throw InputError("ga: the reference has no frames");
     const float largest = reference.largest_increment();
     if (!(largest > 0.0f)) throw InputError("ga: the reference does not move (its largest increment is 0)");
-    std::vector<float> ranges(reference.transforms(), 0.0f);
-    for (std::uint32_t f = 0; f < reference.frames; ++f)
-        for (std::uint32_t t = 0; t < reference.transforms(); ++t) ranges[t] = std::max(ranges[t], std::abs(reference.increment(f, t)));
-    for (float& range : ranges)
-        if (!(range > 0.0f)) range = largest;
+    std::vector<float> ranges;
+    for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
+        const float range = reference.largest_increment(t);
+        ranges.push_back(range > 0.0f ? range : largest);
+    }
     return ranges;
 }
 

@@ -48,7 +48,8 @@ struct Config {
     float blend_rate = -1.0f;               // b of Eq. 3 in [0, 1]; negative: drawn per gene
     double mutation_rate = 0.05;
     std::uint32_t tournament_size = 2;
-    double acceptable_cost = 1.5;           // AC: a population stops once its best cost is below it
+    double acceptable_cost = 1.5;           // AC: a population stops once its best cost is below it; 0: never
+                                            // (1.5 is the walk's, the paper's: set 0 or a problem's own)
     std::uint32_t max_generations = 100;    // MI
     Layout layout = Layout::clustered;
     Chaining chaining = Chaining::original;   // the clustered layout's; the main job (popengine learn) learns it

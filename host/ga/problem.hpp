@@ -15,7 +15,9 @@ struct Problem {
     const ProblemKernels* kernels = nullptr;
     std::uint32_t genes = 0;     // G
     float gene_range = 0;        // m: initial and mutated genes are uniform in [-m, m)
-    std::vector<float> data;     // PROBLEM_DATA(i): one row every population reads; may be empty
+    // PROBLEM_DATA(i): one row every population reads; may be empty (the kernel then sees one 0). The kernel must
+    // read no further than the row: nothing can check what a kernel reads.
+    std::vector<float> data;
     // Throws InputError naming the first impossible value.
     void validate() const;
 };

@@ -29,11 +29,9 @@ LoopTarget loop_target(const Reference& reference, std::vector<float> end_pose) 
     const std::uint32_t last = reference.frames - 1;
     for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
         // The path from frame 0 to sample F, and the largest increment over the cycle.
-        float path = std::abs(end_pose[t] - reference.value(last, t)), normal = 0.0f;
-        for (std::uint32_t f = 0; f < reference.frames; ++f) {
-            if (f > 0) path += std::abs(reference.increment(f, t));
-            normal = std::max(normal, std::abs(reference.increment(f, t)));
-        }
+        float path = std::abs(end_pose[t] - reference.value(last, t));
+        for (std::uint32_t f = 1; f < reference.frames; ++f) path += std::abs(reference.increment(f, t));
+        const float normal = reference.largest_increment(t);
         const float net = end_pose[t] - reference.value(0, t);
         const bool carried = std::abs(net) > 0.5f * path;
         target.carried.push_back(carried);

@@ -13,8 +13,13 @@ namespace pe::motion {
 
 float Reference::largest_increment() const {
     float largest = 0.0f;
-    for (std::uint32_t f = 0; f < frames; ++f)
-        for (std::uint32_t t = 0; t < transforms(); ++t) largest = std::max(largest, std::abs(increment(f, t)));
+    for (std::uint32_t t = 0; t < transforms(); ++t) largest = std::max(largest, largest_increment(t));
+    return largest;
+}
+
+float Reference::largest_increment(std::uint32_t transform) const {
+    float largest = 0.0f;
+    for (std::uint32_t f = 0; f < frames; ++f) largest = std::max(largest, std::abs(increment(f, transform)));
     return largest;
 }
 

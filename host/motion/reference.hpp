@@ -23,8 +23,9 @@ struct Reference {
     float increment(std::uint32_t frame, std::uint32_t transform) const {
         return value(frame, transform) - (frame == 0 ? start[transform] : value(frame - 1, transform));
     }
-    // The largest |increment| over every frame and transform.
+    // The largest |increment| over every frame and transform, or over the frames of one transform.
     float largest_increment() const;
+    float largest_increment(std::uint32_t transform) const;
 };
 
 // Which channels to learn and which stretch of a clip is one gait cycle. The defaults are the bundled CMU walk's

@@ -207,8 +207,7 @@ std::vector<std::vector<float>> action_values_for(const motion::Reference& refer
     if (!config.action_values.empty()) return config.action_values;
     std::vector<std::vector<float>> values(reference.transforms());
     for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
-        float largest = 0.0f;
-        for (std::uint32_t f = 0; f < reference.frames; ++f) largest = std::max(largest, std::abs(reference.increment(f, t)));
+        const float largest = reference.largest_increment(t);
         const std::uint32_t count = is_translation(reference.channels[t]) ? config.translation_actions : config.rotation_actions;
         const float spacing = largest / float(std::max<std::uint32_t>((count - 1) / 2, 1));
         for (std::uint32_t k = 0; k < count; ++k) values[t].push_back(float(int(k) - int(count / 2)) * spacing);

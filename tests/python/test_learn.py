@@ -16,8 +16,10 @@ def test_learn_writes_the_results_folder(tmp_path):
         assert (out / name).is_file(), name
     assert (out / ".popengine-results").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]   # no temporaries left beside it
-    # Its GA half is popengine ga with the same flags, its runs the trials.
-    ga = popengine.ga(**{k: v for k, v in FLAGS.items() if k not in ("runs", "ql_iterations", "ql_steps")}, trials=3)
+    # Its GA half is popengine ga with the same flags, its runs the trials, and the main job's chaining (learned).
+    ga = popengine.ga(**{k: v for k, v in FLAGS.items() if k not in ("runs", "ql_iterations", "ql_steps")}, trials=3,
+                      chaining="learned")
+    assert summary["ga"]["chaining"] == "learned"
     np.testing.assert_array_equal(np.float32(summary["ga"]["final_errors"]), ga["motion_error"])
     best = summary["ga"]["best_run"]
     assert best == int(np.argmin(ga["motion_error"]))
