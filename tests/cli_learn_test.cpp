@@ -77,6 +77,7 @@ TEST(CliGa, PrintsThePapersTableAndWritesJson) {
     }
     const nlohmann::json parsed = nlohmann::json::parse(std::ifstream(json));
     EXPECT_EQ(parsed.at("config").at("layout"), "clustered");
+    EXPECT_EQ(parsed.at("config").at("chaining"), "original");   // popengine ga's default
     EXPECT_EQ(parsed.at("config").at("population"), 16);
     ASSERT_EQ(parsed.at("settings").size(), 5u);   // every pairing with blend
     EXPECT_EQ(parsed.at("trials").size(), 10u);    // two trials of each

@@ -121,6 +121,7 @@ void write_ga_json(const std::string& path, const ga::Config& config, const ga::
         json["optimum"] = exact_float(subject.benchmark->optimum);
     } else {
         json["config"]["layout"] = ga::to_string(config.layout);
+        json["config"]["chaining"] = ga::to_string(config.chaining);
         json["config"]["cost"] = to_string(config.cost);
         json["config"]["reference"] = subject.reference_source;
         json["cycle"] = subject.cycle;
