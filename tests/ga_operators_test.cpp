@@ -212,6 +212,19 @@ TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
     }
 }
 
+// Chromosome-major genes of `genes` each, gene i of transform i % ranges.size(): every one in [-m_t, m_t), and
+// the largest |gene| of each transform close to m_t (uniform draws fill the range).
+void expect_genes_fill_their_ranges(const std::vector<float>& all, std::uint32_t genes, const std::vector<float>& ranges) {
+    std::vector<float> largest(ranges.size(), 0.0f);
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        const std::size_t t = (i % genes) % ranges.size();
+        EXPECT_GE(all[i], -ranges[t]) << "gene " << i;
+        EXPECT_LT(all[i], ranges[t]) << "gene " << i;
+        largest[t] = std::max(largest[t], std::abs(all[i]));
+    }
+    for (std::size_t t = 0; t < ranges.size(); ++t) EXPECT_GT(largest[t], 0.95f * ranges[t]) << "transform " << t;
+}
+
 // Each transformation's genes mutate within its own range m_t (a walk's translations and rotations differ in
 // scale): with mutation rate 1 every child gene is redrawn, so the children's genes of transform t fill
 // [-m_t, m_t) and no more.
@@ -222,14 +235,7 @@ TEST(GaKernels, MutatedGenesStayInTheirTransformsRange) {
         SCOPED_TRACE(backend->name());
         const std::vector<float> after =
             children_of_equal_parents(*backend, {n, genes, transforms, 0.0f, 1.0, {ranges, ranges + transforms}, 3});
-        float largest[transforms] = {};
-        for (std::size_t i = 2 * genes; i < after.size(); ++i) {
-            const std::uint32_t t = (i % genes) % transforms;
-            EXPECT_GE(after[i], -ranges[t]) << "gene " << i;
-            EXPECT_LT(after[i], ranges[t]) << "gene " << i;
-            largest[t] = std::max(largest[t], std::abs(after[i]));
-        }
-        for (std::uint32_t t = 0; t < transforms; ++t) EXPECT_GT(largest[t], 0.95f * ranges[t]) << "transform " << t;
+        expect_genes_fill_their_ranges({after.begin() + 2 * genes, after.end()}, genes, {ranges, ranges + transforms});
     }
 }
 
@@ -252,14 +258,7 @@ TEST(GaKernels, InitialGenesStayInTheirTransformsRange) {
         std::vector<float> costs(n);
         backend->write_initial_population(*batch, chosen, costs);
         const std::vector<float> initial = backend->read_genes(*batch);
-        float largest[transforms] = {};
-        for (std::size_t i = 0; i < initial.size(); ++i) {
-            const std::uint32_t t = (i % genes) % transforms;
-            EXPECT_GE(initial[i], -ranges[t]) << "gene " << i;
-            EXPECT_LT(initial[i], ranges[t]) << "gene " << i;
-            largest[t] = std::max(largest[t], std::abs(initial[i]));
-        }
-        for (std::uint32_t t = 0; t < transforms; ++t) EXPECT_GT(largest[t], 0.95f * ranges[t]) << "transform " << t;
+        expect_genes_fill_their_ranges(initial, genes, ranges);
     }
 }
 
