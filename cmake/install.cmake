@@ -50,7 +50,9 @@ set(POPENGINE_INSTALLS_MPI OFF)
 if(TARGET popengine_mpi)
   set(POPENGINE_INSTALLS_MPI ON)
   set_target_properties(popengine_mpi PROPERTIES EXPORT_NAME mpi)
-  install(TARGETS popengine_mpi EXPORT popengineTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  # An export of its own, loaded only for COMPONENTS mpi: other consumers need no MPI installed.
+  install(TARGETS popengine_mpi EXPORT popengineMpiTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(EXPORT popengineMpiTargets NAMESPACE popengine:: DESTINATION ${POPENGINE_INSTALL_CMAKE_DIR})
 endif()
 install(TARGETS popengine RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
