@@ -17,15 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 using pe::ga::Config;
 
-std::string read(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write(const fs::path& path, const std::string& bytes) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out << bytes;
-}
+using pe::test::read_file;
+using pe::test::write_file;
 
 // Two settings x 2 trials of 5 clustered populations; the motion error followed, so its curves are stored too.
 Config config(std::uint32_t generations) {
@@ -95,7 +88,7 @@ void resume_equals_uninterrupted(pe::Backend& backend, const fs::path& folder) {
     const pe::ga::Result resumed = pe::ga::run(backend, reference, second);
     expect_identical(uninterrupted, resumed);
     // The final states, genes included, are the same bytes.
-    EXPECT_EQ(read(folder / "resumed.ckpt"), read(folder / "whole.ckpt"));
+    EXPECT_EQ(read_file(folder / "resumed.ckpt"), read_file(folder / "whole.ckpt"));
 }
 
 TEST_F(Checkpoints, ResumedRunEqualsTheUninterruptedOneOnTheCpu) {
@@ -128,11 +121,11 @@ TEST_F(Checkpoints, DamagedOrForeignCheckpointsAreRefused) {
     Config c = config(kK);
     c.checkpoint_path = path("good.ckpt");
     pe::ga::run(*cpu, reference, c);
-    const std::string good = read(c.checkpoint_path);
+    const std::string good = read_file(c.checkpoint_path);
     ASSERT_GT(good.size(), 100u);
 
     auto refused = [&](const std::string& bytes, Config resume, const std::string& expected) {
-        write(path("bad.ckpt"), bytes);
+        write_file(path("bad.ckpt"), bytes);
         resume.resume_from = path("bad.ckpt");
         try {
             pe::ga::run(*cpu, reference, resume);

@@ -321,7 +321,9 @@ TEST_P(QlConformance, VulkanMatchesCpu) {
     const pe::QlLearned actual = learn_case(*vulkan, c);
     expect_equal(expected.learner_errors, actual.learner_errors, exact, "learner error");
     expect_equal(expected.q_tables, actual.q_tables, exact, "Q value");
-    if (exact) EXPECT_EQ(expected.policies, actual.policies);
+    if (exact) {
+        EXPECT_EQ(expected.policies, actual.policies);
+    }
     EXPECT_NE(*std::min_element(expected.q_tables.begin(), expected.q_tables.end()), 0.0f) << "the case learned nothing";
 }
 

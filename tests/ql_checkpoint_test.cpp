@@ -21,15 +21,8 @@ namespace fs = std::filesystem;
 using pe::ql::Config;
 using pe::ql::Result;
 
-std::string read(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write(const fs::path& path, const std::string& bytes) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out << bytes;
-}
+using pe::test::read_file;
+using pe::test::write_file;
 
 // B = 11 leaves a partial Vulkan workgroup; exploration falls over the run, so every iteration differs.
 Config config() {
@@ -100,19 +93,19 @@ TEST(QlCheckpoint, BadCheckpointsAreRefusedSayingWhy) {
     const fs::path good = folder.path() / "good", bad = folder.path() / "bad";
     auto cpu = pe::make_cpu_backend(0);
     run_until(*cpu, config(), good, 2, 2);
-    const std::string bytes = read(good);
+    const std::string bytes = read_file(good);
 
     std::string flipped = bytes;
     flipped[bytes.size() / 2] ^= 0x10;
-    write(bad, flipped);
+    write_file(bad, flipped);
     EXPECT_NE(refusal(bad).find("is corrupt: its checksum"), std::string::npos) << refusal(bad);
-    write(bad, bytes.substr(0, bytes.size() - 7));
+    write_file(bad, bytes.substr(0, bytes.size() - 7));
     EXPECT_NE(refusal(bad).find("truncated"), std::string::npos) << refusal(bad);
     std::string other_version = bytes;
     other_version[8] = 9;
-    write(bad, other_version);
+    write_file(bad, other_version);
     EXPECT_NE(refusal(bad).find("format version 9"), std::string::npos) << refusal(bad);
-    write(bad, "a text file, not a checkpoint at all\n");
+    write_file(bad, "a text file, not a checkpoint at all\n");
     EXPECT_NE(refusal(bad).find("is not a popengine QL checkpoint"), std::string::npos) << refusal(bad);
     // A GA checkpoint has the same framing and another magic.
     pe::ga::Checkpoint ga_checkpoint;
@@ -125,7 +118,7 @@ TEST(QlCheckpoint, BadCheckpointsAreRefusedSayingWhy) {
     Config other_iterations = config();
     other_iterations.iterations = 7;   // another exploration schedule
     EXPECT_NE(refusal(good, other_iterations).find("comes from another configuration"), std::string::npos);
-    EXPECT_EQ(read(good), bytes);      // refusing reads only
+    EXPECT_EQ(read_file(good), bytes);      // refusing reads only
 }
 
 TEST(QlCheckpointCli, ResumesToTheSameFilesAndRefusesBadPaths) {
@@ -151,10 +144,10 @@ TEST(QlCheckpointCli, ResumesToTheSameFilesAndRefusesBadPaths) {
     ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
     for (const char* file : {"errors.csv", "greedy_motion.csv", "q_tables.csv"}) {
         SCOPED_TRACE(file);
-        EXPECT_EQ(read(folder.path() / "resumed" / file), read(folder.path() / "whole" / file));
+        EXPECT_EQ(read_file(folder.path() / "resumed" / file), read_file(folder.path() / "whole" / file));
     }
 
-    write(folder.path() / "corrupt", read(folder.path() / "half").substr(0, 40));
+    write_file(folder.path() / "corrupt", read_file(folder.path() / "half").substr(0, 40));
     const pe::test::CommandResult corrupt = pe::test::run_cli(run + "--resume " + dir + "/corrupt");
     EXPECT_EQ(corrupt.exit_code, 2);
     EXPECT_NE(corrupt.output.find("truncated"), std::string::npos) << corrupt.output;
@@ -164,12 +157,12 @@ TEST(QlCheckpointCli, ResumesToTheSameFilesAndRefusesBadPaths) {
 
     // A checkpoint is never written over an input or into the results folder.
     const std::string reference = dir + "/walk.csv";
-    write(reference, "not read: the paths are refused first\n");
-    const std::string before = read(reference);
+    write_file(reference, "not read: the paths are refused first\n");
+    const std::string before = read_file(reference);
     const pe::test::CommandResult over_input =
         pe::test::run_cli("ql --backend cpu --reference-csv " + reference + " --checkpoint " + reference);
     EXPECT_EQ(over_input.exit_code, 2) << over_input.output;
-    EXPECT_EQ(read(reference), before);
+    EXPECT_EQ(read_file(reference), before);
     EXPECT_EQ(pe::test::run_cli(run + "--out " + dir + "/whole --checkpoint " + dir + "/whole/c").exit_code, 2);
 }
 

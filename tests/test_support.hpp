@@ -106,6 +106,17 @@ inline CommandResult run_cli(const std::string& arguments) {
     return result;
 }
 
+// A file's bytes, and a file made of `bytes` (replacing it).
+inline std::string read_file(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+inline void write_file(const std::filesystem::path& path, const std::string& bytes) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << bytes;
+}
+
 // A fresh empty folder under the system's temporary directory, removed with the object.
 class TemporaryFolder {
 public:
