@@ -131,8 +131,7 @@ py::dict ga(const py::kwargs& keywords) {
     flags.parse(int(argv.size()), argv.data(), 2);
     ga::Config config = cli::ga_config_from(flags);
     const std::optional<ga::Problem> problem = cli::problem_from(flags);
-    // As popengine ga does: a benchmark's cost only approaches 0, so by default it runs all MI generations.
-    if (problem && !flags.given("ac")) config.acceptable_cost = 0.0;
+    cli::use_problem_defaults(flags, problem, config);
     config.follow_motion_error = !problem;
 
     const ValidationWatch validation;

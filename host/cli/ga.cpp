@@ -159,6 +159,10 @@ std::vector<Flag> problem_flags() {
     };
 }
 
+void use_problem_defaults(const Flags& flags, const std::optional<ga::Problem>& problem, ga::Config& config) {
+    if (problem && !flags.given("ac")) config.acceptable_cost = 0.0;
+}
+
 std::optional<ga::Problem> problem_from(const Flags& flags) {
     const std::string& name = flags.text("problem");
     if (name == "walk") {
@@ -217,7 +221,7 @@ int run_ga(int argc, char** argv) {
         problem ? std::nullopt : std::optional<LoadedReference>(load_reference(flags));
     const GaSubject subject = problem ? GaSubject{"", Json(), &ga::benchmark(flags.text("problem"))}
                                       : GaSubject{loaded->source, cycle_json(*loaded), nullptr};
-    if (problem && !flags.given("ac")) config.acceptable_cost = 0.0;
+    use_problem_defaults(flags, problem, config);
     auto backend = backend_from(flags);
     // A failure mid-run (a lost device) keeps what was computed in the last checkpoint: say how to continue when
     // this run wrote it or resumed from it. main reports the error itself.

@@ -19,6 +19,8 @@ ga::Config ga_config_from(const Flags& flags);
 // walk-only flag (--layout, --cost, a reference) given with a benchmark.
 std::vector<Flag> problem_flags();
 std::optional<ga::Problem> problem_from(const Flags& flags);
+// A benchmark's cost only approaches its minimum 0, so unless --ac is given it runs every generation (AC 0).
+void use_problem_defaults(const Flags& flags, const std::optional<ga::Problem>& problem, ga::Config& config);
 
 // What a run optimised, as the outputs name it: the walk's reference and gait cycle (cycle_json in
 // cli/common_flags.hpp), or a benchmark, whose trials' best chromosomes and distance to the optimum are shown.
