@@ -10,6 +10,7 @@
 #include <iterator>
 
 #include "errors.hpp"
+#include "temporary_files.hpp"
 
 namespace pe::checkpoint {
 
@@ -66,6 +67,7 @@ void write_file(const std::string& path, const Format& format, const std::string
 
     // The process id keeps two processes writing the same checkpoint from sharing a temporary file.
     const std::string temporary = path + ".tmp" + std::to_string(::getpid());
+    const std::lock_guard temporaries(temporary_files_mutex());
     const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0) cannot_write(path, format, std::strerror(errno));
     try {

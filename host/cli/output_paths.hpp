@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "errors.hpp"
+#include "temporary_files.hpp"
 
 namespace pe::cli::outputs {
 
@@ -207,6 +208,7 @@ public:
 private:
     [[noreturn]] void clean_up_and_die(int signal, const sigset_t& signals) {
         std::lock_guard lock(mutex_);   // held to the end: no output is renamed into place after this point
+        std::lock_guard temporaries(temporary_files_mutex());   // nor a temporary made or left half-written
         std::error_code ignored;
         for (const std::string& path : files_) fs::remove(path + ".tmp" + std::to_string(::getpid()), ignored);
         for (const std::string& path : folders_) fs::remove_all(path, ignored);

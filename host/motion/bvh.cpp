@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "errors.hpp"
+#include "temporary_files.hpp"
 
 namespace pe::motion {
 
@@ -457,6 +458,7 @@ void write_bvh_file(const std::string& path, const Clip& clip) {
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
     // The process id keeps two processes writing the same result from sharing a temporary file.
     const std::string temporary = path + ".tmp" + std::to_string(::getpid());
+    const std::lock_guard temporaries(temporary_files_mutex());
     const auto discard = [&] {
         std::error_code ignored;
         std::filesystem::remove(temporary, ignored);
