@@ -25,12 +25,13 @@ struct TileChunk {
 struct TilePlan {
     std::vector<std::uint64_t> segment_tiles;   // tiles held by each buffer
     std::vector<TileChunk> chunks;
-    bool whole_groups = false;                  // every chunk starts and ends on a group (population) boundary
+    // Every buffer starts and ends on a group (population) boundary; chunks do too where a group fits one.
+    bool whole_groups = false;
 };
 
 // tile_bytes: the bytes of one tile of every buffer split this way (genes, and per-chromosome values).
-// group_tiles: tiles per population; chunks keep populations whole where one fits a binding, so that work
-// reaching across a population (mating) sees all of it in one dispatch.
+// group_tiles: tiles per population; buffers keep populations whole where one fits an allocation, so that work
+// reaching across a population (mating) finds all of it in one buffer, and chunks do where one fits a binding.
 // Throws ResourceError when even one tile does not fit a binding.
 TilePlan plan_tiles(std::uint64_t tile_count, const std::vector<std::uint64_t>& tile_bytes,
                     const DeviceLimitsForTiles& limits, std::uint64_t group_tiles = 1);

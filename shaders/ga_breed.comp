@@ -1,8 +1,12 @@
 #version 450
-// One generation's offspring of the populations in one chunk: each invocation breeds one pair's two children
+// One generation's offspring whose first children lie in one chunk: each invocation breeds one pair's two children
 // with kernels/ga_ops.h (mated, mutated, costed in one pass). Children overwrite the slots of the dropped;
-// parents are survivors, so no slot is both read and written.
+// parents are survivors, so no slot is both read and written. Genes and costs are reached through their
+// buffers' addresses: a population may span several chunks (it may exceed one storage binding), and a pair's
+// parents and children lie anywhere in it.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
 #include "layout.h"
 #include "ga.h"
 
@@ -13,31 +17,33 @@ layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint COST_KIND = 0u;
 layout(constant_id = 4) const uint ROW_FLOATS = 156u;    // floats per data row
 
-layout(std430, binding = 0) buffer Genes { float genes[]; };
-layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
-layout(std430, binding = 2) readonly buffer Targets { float targets[]; };
-layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; };
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer Floats { float values[]; };
+layout(std430, binding = 0) readonly buffer Targets { float targets[]; };
+layout(std430, binding = 1) readonly buffer TargetRowOf { uint target_row_of[]; };
 // Per pair two uvec4: the first and second child's slots, the father's and the mother's (all relative to the
-// chunk); then the pair's index in its population and which children to write (bit 0 first, bit 1 second).
-layout(std430, binding = 4) readonly buffer Pairs { uvec4 pairs[]; };
+// segment, the buffer that holds the population); then the pair's index in its population and which children
+// to write (bit 0 first, bit 1 second).
+layout(std430, binding = 2) readonly buffer Pairs { uvec4 pairs[]; };
 // Per population two uvec4: mating, blend rate bits (negative: drawn per gene), gene range table offset,
 // mutation table offset; then the population's random stream (its index across every process of an island model) and the bits
 // of its mutation_skip_scale().
-layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
+layout(std430, binding = 3) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
-layout(std430, binding = 6) readonly buffer MutationSkips { uint mutation_skips[]; };
+layout(std430, binding = 4) readonly buffer MutationSkips { uint mutation_skips[]; };
 // Written by the host each generation; the first three words are the indirect dispatch's workgroup counts, so
 // the recorded command buffer is submitted unchanged generation after generation.
-layout(std430, binding = 7) readonly buffer Dispatch {
+layout(std430, binding = 5) readonly buffer Dispatch {
     uvec3 workgroups;
     uint pair_count;
     uint generation;
 } dispatch;
 // Per setting, TRANSFORMS gene ranges m_t.
-layout(std430, binding = 8) readonly buffer GeneRanges { float gene_ranges[]; };
+layout(std430, binding = 6) readonly buffer GeneRanges { float gene_ranges[]; };
 
 layout(push_constant) uniform Push {
-    uint first_tile;
+    uvec2 genes;        // the address of the segment's genes
+    uvec2 costs;        // the address of its first slot's cost
+    uint first_tile;    // the segment's
     uint tiles_per_population;
     uint key_low;
     uint key_high;
@@ -53,8 +59,8 @@ uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TI
 #define GA_TRANSFORMS TRANSFORMS
 #define GA_COST_KIND COST_KIND
 #define GA_POSE_SIZE TRANSFORMS
-#define GA_GENE(slot, g) genes[gene_at(slot, g)]
-#define GA_STORE_GENE(slot, g, value, mask) if (mask) genes[gene_at(slot, g)] = value
+#define GA_GENE(slot, g) Floats(push.genes).values[gene_at(slot, g)]
+#define GA_STORE_GENE(slot, g, value, mask) if (mask) Floats(push.genes).values[gene_at(slot, g)] = value
 #define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) mutation_skips[mutation_table + (i)]
 #define GA_GENE_RANGE(t) gene_ranges[range_table + (t)]
@@ -98,6 +104,6 @@ void main() {
     float first_cost;
     float second_cost;
     ga_breed_pair(u, pair, first_cost, second_cost);
-    if (pair.write_first) costs[pair.first_child] = first_cost;
-    if (pair.write_second) costs[pair.second_child] = second_cost;
+    if (pair.write_first) Floats(push.costs).values[pair.first_child] = first_cost;
+    if (pair.write_second) Floats(push.costs).values[pair.second_child] = second_cost;
 }

@@ -3,7 +3,8 @@
 // with the CPU's: every gene and every cost bit for bit on lavapipe (which never fuses, like the C++ built with
 // -ffp-contract=off), and within kRelativeBound on any other device, whose division and square root may round
 // differently. "chunk" cases run the Vulkan backend under the tile-plan seam (POPENGINE_CAP_*), so that a small
-// batch is split over several buffers, bindings and dispatches as a batch beyond the device's limits is.
+// batch is split over several buffers, bindings and dispatches as a batch beyond the device's limits is; "split"
+// cases make one population span several bindings and dispatches, as a population of 10^6 x 150 does on lavapipe.
 // "staging" cases run the whole table again under the discrete-memory seam (POPENGINE_VULKAN_DISCRETE_MEMORY):
 // genes in memory the host cannot map, staging copies, flushes and invalidates, as on a discrete GPU.
 #include <gtest/gtest.h>
@@ -36,7 +37,7 @@ struct Case {
     std::uint32_t mating = 2;
     float blend_rate = -1.0f;
     double mutation_rate = 0.05;
-    bool chunked = false;
+    double binding_populations = 0;   // under the chunk seam: populations to a binding; 0: no seam
     bool staging = false;
 };
 
@@ -137,11 +138,19 @@ struct SeamVariables {
     }
 };
 
-// The chunk seam's limits: two populations to a binding, three to a buffer, one population to a dispatch.
-void set_chunk_caps(const BatchShape& shape) {
-    const pe::TileLayout layout = pe::TileLayout::of(shape);
+// The Vulkan backend's own tile layout for `shape` (its tile width follows the device).
+pe::TileLayout vulkan_layout(const BatchShape& shape) {
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    return vulkan->create_batch(shape, pe::test::random_targets(shape.populations, shape.genes, 1, 1, 1))->layout();
+}
+
+// The chunk seam's limits: `binding_populations` populations to a binding, three to a buffer, one population's
+// tiles to a dispatch.
+void set_chunk_caps(const BatchShape& shape, double binding_populations) {
+    const pe::TileLayout layout = vulkan_layout(shape);
     const std::uint64_t population_bytes = std::uint64_t(layout.tiles_per_population) * layout.tile_floats() * 4;
-    setenv("POPENGINE_CAP_BINDING_BYTES", std::to_string(2 * population_bytes).c_str(), 1);
+    const auto binding = std::uint64_t(binding_populations * double(population_bytes));
+    setenv("POPENGINE_CAP_BINDING_BYTES", std::to_string(binding).c_str(), 1);
     setenv("POPENGINE_CAP_ALLOCATION_BYTES", std::to_string(3 * population_bytes).c_str(), 1);
     setenv("POPENGINE_CAP_WORKGROUPS", std::to_string(layout.tiles_per_population).c_str(), 1);
 }
@@ -216,7 +225,19 @@ std::vector<Case> conformance_cases() {
         cases.push_back({"breed_" + std::string(m.name) + "_chunk_P9_N40_G24", Op::breed, many, 6, CostKind::mean_absolute,
                          m.mating, m.blend_rate});
     }
-    for (Case& c : cases) c.chunked = c.name.find("chunk") != std::string::npos;
+    const BatchShape split{3, 40, 24};
+    for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
+        const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
+        cases.push_back({std::string(names[int(op)]) + "_split_P3_N40_G24", op, split, 6});
+    }
+    for (const auto& m : matings) {
+        cases.push_back({"breed_" + std::string(m.name) + "_split_P3_N40_G24", Op::breed, split, 6, CostKind::mean_absolute,
+                         m.mating, m.blend_rate});
+    }
+    for (Case& c : cases) {
+        if (c.name.find("chunk") != std::string::npos) c.binding_populations = 2;
+        if (c.name.find("split") != std::string::npos) c.binding_populations = 0.5;
+    }
     return cases;
 }
 
@@ -227,7 +248,7 @@ TEST_P(Conformance, VulkanMatchesCpu) {
     auto cpu = pe::make_cpu_backend(0);
     const Outcome expected = run_case(*cpu, c);
     const SeamVariables unset_at_end;
-    if (c.chunked) set_chunk_caps(c.shape);
+    if (c.binding_populations > 0) set_chunk_caps(c.shape, c.binding_populations);
     if (c.staging) setenv("POPENGINE_VULKAN_DISCRETE_MEMORY", "1", 1);
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
     const bool exact = vulkan->device_description().find("llvmpipe") != std::string::npos;

@@ -1,5 +1,5 @@
 // Device faults as a user meets them: no loader, no device, work larger than the device, a single buffer over the
-// allocation limit, a population over one storage binding, a lost device. Each must give a clear message and a
+// allocation limit, a population over the largest buffer, a lost device. Each must give a clear message and a
 // non-zero exit code from the CLI, and a lost device must keep what was computed (the last checkpoint).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -93,8 +93,9 @@ TEST_F(Faults, NoDeviceVulkanExitsFourAndAutoFallsBack) {
 TEST_F(Faults, BatchLargerThanTheDeviceIsRefusedBeforeAllocating) {
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
     const std::uint64_t device_bytes = vulkan->limits().memory_bytes;
-    // 10^4 populations of 10^5 x 150 genes: 600 GB of genes.
-    const pe::BatchShape shape{10000, 100000, 150};
+    // 10^4 populations of 96000 x 150 genes: 576 GB of genes. N is a multiple of every tile width (8 to 64), so
+    // the bytes needed do not depend on the width the device's subgroup chooses.
+    const pe::BatchShape shape{10000, 96000, 150};
     const pe::Targets targets = pe::test::random_targets(shape.populations, 150, 6, 1, 1);
     const std::uint64_t needed = pe::batch_bytes(shape, targets);
     ASSERT_GT(needed, device_bytes);
@@ -131,15 +132,17 @@ TEST_F(Faults, BufferOverTheLargestAllocationIsAClearError) {
     }
 }
 
-// Cost evaluation of such a population works (Cost.VulkanMatchesCpuBeyondOneStorageBinding); mating reads across
-// a whole population, so breeding one is refused, naming the limit and the way out.
-TEST_F(Faults, GaPopulationOverOneStorageBindingIsAResourceError) {
-    auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    const std::uint64_t binding = vulkan->limits().max_binding_bytes;
+// A population may span several storage bindings (the conformance table's "split" cases), but mating reads
+// across a whole population through its buffer's address, so a population over the largest buffer is refused,
+// naming the limit and the way out. The allocation seam makes the limit small enough to reach.
+TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
     const std::uint32_t genes = 6;
-    const auto chromosomes = std::uint32_t(binding / (genes * 4) + 64);
-    const pe::BatchShape shape{1, chromosomes, genes};
-    auto batch = vulkan->create_batch(shape, pe::test::random_targets(1, genes, 6, 1, 1));
+    const std::uint32_t chromosomes = 1000;
+    const std::uint64_t buffer = std::uint64_t(chromosomes) * genes * 4 / 2;
+    setenv("POPENGINE_CAP_ALLOCATION_BYTES", std::to_string(buffer).c_str(), 1);
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    auto batch = vulkan->create_batch({1, chromosomes, genes}, pe::test::random_targets(1, genes, 6, 1, 1));
+    unsetenv("POPENGINE_CAP_ALLOCATION_BYTES");
     pe::GaParameters parameters;
     parameters.seed = 1;
     parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
@@ -147,10 +150,10 @@ TEST_F(Faults, GaPopulationOverOneStorageBindingIsAResourceError) {
     parameters.gene_ranges.assign(6, 1.0f);
     try {
         vulkan->set_ga_parameters(*batch, parameters);   // refused when the GA is set up, before any work
-        FAIL() << "a GA over a population larger than one binding was accepted";
+        FAIL() << "a GA over a population larger than one buffer was accepted";
     } catch (const pe::ResourceError& error) {
         const std::string message = error.what();
-        EXPECT_NE(message.find("storage binding of " + std::to_string(binding) + " bytes"), std::string::npos) << message;
+        EXPECT_NE(message.find("largest buffer of " + std::to_string(buffer) + " bytes"), std::string::npos) << message;
         EXPECT_NE(message.find("--backend cpu"), std::string::npos) << message;
     }
 }

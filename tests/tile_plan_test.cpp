@@ -88,13 +88,47 @@ TEST(TilePlan, ChunksKeepPopulationsWholeWhenOneFitsABinding) {
     expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, limits);
 }
 
-TEST(TilePlan, APopulationLargerThanABindingIsSplitAndSaidSo) {
-    const pe::TileLayout layout = pe::TileLayout::of({2, 1000000, 150});
+// Each buffer starts on a population boundary, so that a population is whole in one buffer.
+void expect_buffers_hold_whole_populations(const pe::TilePlan& plan, std::uint64_t tiles_per_population) {
+    std::uint64_t first = 0;
+    for (std::uint64_t tiles : plan.segment_tiles) {
+        EXPECT_EQ(first % tiles_per_population, 0u);
+        first += tiles;
+    }
+}
+
+TEST(TilePlan, APopulationLargerThanABindingSpansChunksOfOneBuffer) {
+    const pe::TileLayout layout = pe::TileLayout::of({2, 1000000, 150}, 8);
     const std::uint64_t gene_tile = layout.tile_floats() * 4;
     const pe::TilePlan plan = pe::plan_tiles(layout.tile_count, {gene_tile, layout.tile_width * 4ull}, kLavapipe,
                                              layout.tiles_per_population);
-    EXPECT_FALSE(plan.whole_groups);
+    EXPECT_TRUE(plan.whole_groups);
+    EXPECT_EQ(plan.segment_tiles.size(), 1u);   // 1.2 GB in one buffer of at most 2 GiB
+    EXPECT_GE(plan.chunks.size(), 9u);          // and in bindings of at most 128 MiB
+    expect_buffers_hold_whole_populations(plan, layout.tiles_per_population);
     expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, kLavapipe);
+}
+
+TEST(TilePlan, BuffersOfSeveralPopulationsEachOverABindingStartOnPopulations) {
+    const pe::DeviceLimitsForTiles limits{1 << 16, 1 << 20, 16, 65535};
+    const pe::TileLayout layout = pe::TileLayout::of({20, 500, 150}, 8);   // 63 tiles of 4800 bytes a population
+    const std::uint64_t gene_tile = layout.tile_floats() * 4;
+    const pe::TilePlan plan =
+        pe::plan_tiles(layout.tile_count, {gene_tile, layout.tile_width * 4ull}, limits, layout.tiles_per_population);
+    EXPECT_TRUE(plan.whole_groups);
+    EXPECT_EQ(plan.segment_tiles.front(), 3u * layout.tiles_per_population);   // three populations fit 1 MiB
+    expect_buffers_hold_whole_populations(plan, layout.tiles_per_population);
+    expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, limits);
+}
+
+TEST(TilePlan, APopulationLargerThanABufferIsSaidSo) {
+    const pe::DeviceLimitsForTiles limits{1 << 20, 3 << 20, 16, 65535};
+    const pe::TileLayout layout = pe::TileLayout::of({2, 10000, 150}, 8);   // 6 MB a population
+    const std::uint64_t gene_tile = layout.tile_floats() * 4;
+    const pe::TilePlan plan =
+        pe::plan_tiles(layout.tile_count, {gene_tile, layout.tile_width * 4ull}, limits, layout.tiles_per_population);
+    EXPECT_FALSE(plan.whole_groups);
+    expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, limits);
 }
 
 }  // namespace

@@ -36,10 +36,14 @@ struct GaInitPush {
 };
 
 struct GaBreedPush {
+    VkDeviceAddress genes;   // the segment's
+    VkDeviceAddress costs;   // of the segment's first slot
     std::uint32_t first_tile;
     std::uint32_t tiles_per_population;
     std::uint32_t key_low, key_high;
 };
+
+static_assert(sizeof(GaBreedPush) == 32, "ga_breed.comp's push block: two uvec2, four uint");
 
 // ga_breed.comp's Dispatch block: an indirect dispatch followed by what the shader reads.
 struct GaBreedDispatch {
@@ -62,7 +66,7 @@ struct ProblemShaders {
     explicit ProblemShaders(const ProblemKernels& problem)
         : cost{"cost.comp", problem.cost, 4, sizeof(CostPush)},
           initial{"ga_init.comp", problem.initial, 7, sizeof(GaInitPush)},
-          breed{"ga_breed.comp", problem.breed, 9, sizeof(GaBreedPush)} {}
+          breed{"ga_breed.comp", problem.breed, 7, sizeof(GaBreedPush)} {}
     vk::Shader cost;
     vk::Shader initial;
     vk::Shader breed;

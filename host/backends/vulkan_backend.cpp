@@ -28,19 +28,29 @@ std::uint64_t capped(const char* variable, std::uint64_t limit) {
     return std::min<std::uint64_t>(limit, std::strtoull(value, nullptr, 10));
 }
 
+// A buffer is indexed by 32-bit float indices in the shaders: at most 16 GiB.
+constexpr std::uint64_t kLargestIndexedBuffer = std::uint64_t(1) << 34;
+
 DeviceLimitsForTiles tile_limits(const vk::DeviceInfo& info) {
     return {capped("POPENGINE_CAP_BINDING_BYTES", info.max_storage_buffer_range),
-            capped("POPENGINE_CAP_ALLOCATION_BYTES", info.max_allocation_bytes),
+            capped("POPENGINE_CAP_ALLOCATION_BYTES", std::min(info.max_allocation_bytes, kLargestIndexedBuffer)),
             info.min_storage_buffer_offset_alignment,
             std::uint32_t(capped("POPENGINE_CAP_WORKGROUPS", info.max_workgroup_count_x))};
+}
+
+// Tiles at most as wide as the device's subgroup (8 to 64 lanes): a breed reads random parents gene after gene,
+// and on lavapipe (subgroup 8) 8-wide tiles put more of a parent's genes in each cache line than 64-wide ones
+// (the breed dispatch at N = 10^5, G = 150: ~80 against ~112 ms).
+std::uint32_t tile_width_for(const BatchShape& shape, const vk::DeviceInfo& info) {
+    return std::min(std::clamp<std::uint32_t>(info.subgroup_size, 8, 64), TileLayout::of(shape).tile_width);
 }
 
 class VulkanBatch final : public Batch {
 public:
     VulkanBatch(vk::Context& context, const BatchShape& shape, Targets targets_in)
-        : Batch(shape, std::move(targets_in), 0) {
-        plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()}, tile_limits(context.device_info()),
-                          layout().tiles_per_population);
+        : Batch(shape, std::move(targets_in), tile_width_for(shape, context.device_info())),
+          limits(tile_limits(context.device_info())) {
+        plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()}, limits, layout().tiles_per_population);
         for (std::uint64_t tiles : plan.segment_tiles) gene_segments.emplace_back(context, tiles * gene_tile_bytes(), vk::MemoryUse::device);
         costs = vk::Buffer(context, layout().slots() * 4, vk::MemoryUse::readback);
         target_rows = vk::Buffer(context, targets().rows.size() * 4, vk::MemoryUse::upload);
@@ -60,6 +70,7 @@ public:
         return {&buffer, chunk.first_tile * slot_tile_bytes(), chunk.tiles * slot_tile_bytes()};
     }
 
+    DeviceLimitsForTiles limits;   // as the plan saw them
     TilePlan plan;
     std::vector<vk::Buffer> gene_segments;
     vk::Buffer costs;
@@ -122,7 +133,7 @@ public:
 
     std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) override {
         shape.validate();
-        const std::uint64_t needed = batch_bytes(shape, targets, 0);
+        const std::uint64_t needed = batch_bytes(shape, targets, tile_width_for(shape, context_.device_info()));
         const std::uint64_t limit = context_.device_info().device_local_bytes;
         if (needed > limit) {
             throw ResourceError("vulkan backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
@@ -180,7 +191,7 @@ public:
     void set_ga_parameters(Batch& batch, const GaParameters& parameters) override {
         check_ga_parameters(batch, parameters);
         VulkanBatch& vb = as_vulkan(batch);
-        check_population_fits_binding(vb);
+        check_population_fits_buffer(vb);
         vb.ga = parameters;
         std::vector<std::uint32_t> settings;
         for (const PopulationGaSettings& s : parameters.populations) {
@@ -241,38 +252,12 @@ public:
         const TimedOp timed(ops_, Op::breed);
         VulkanBatch& vb = ga_batch(batch);
         check_children(batch, children, child_costs);
-        check_population_fits_binding(vb);
-        const TileLayout& layout = batch.layout();
-        auto* records = static_cast<std::uint32_t*>(vb.children.mapped());
-        auto* dispatch = static_cast<std::uint8_t*>(vb.breed_dispatch.mapped());
-        const std::vector<BredPair> pairs = pair_siblings(children);
-        std::size_t next = 0;
-        for (std::size_t k = 0; k < vb.plan.chunks.size(); ++k) {
-            const TileChunk& chunk = vb.plan.chunks[k];
-            const std::uint64_t first_slot = chunk.first_tile * layout.tile_width;
-            const std::uint64_t end_population = (chunk.first_tile + chunk.tiles) / layout.tiles_per_population;
-            std::uint32_t count = 0;
-            for (; next < pairs.size() && pairs[next].population < end_population; ++next, ++count) {
-                const BredPair& pair = pairs[next];
-                auto slot = [&](std::uint32_t c) { return std::uint32_t(layout.slot(pair.population, c) - first_slot); };
-                std::uint32_t* record = records + (vb.children_offset[k] * 16 + std::uint64_t(count) * kPairRecordBytes) / 4;
-                record[0] = slot(pair.first_child);
-                record[1] = slot(pair.second_child);
-                record[2] = slot(pair.father);
-                record[3] = slot(pair.mother);
-                record[4] = pair.index;
-                record[5] = (pair.write_first ? 1u : 0u) | (pair.write_second ? 2u : 0u);
-                record[6] = record[7] = 0;
-            }
-            const shaders::GaBreedDispatch counts{
-                {(count + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, count, generation};
-            std::memcpy(dispatch + k * vb.dispatch_stride, &counts, sizeof(counts));
-        }
-        vb.children.flush();
-        vb.breed_dispatch.flush();
+        check_population_fits_buffer(vb);
+        write_pair_records(vb, pair_siblings(children), generation);
         if (!vb.breed_sequence) vb.breed_sequence = record_breed(vb);
         vb.breed_sequence->run();
         const float* costs = mapped_costs(vb).data();
+        const TileLayout& layout = batch.layout();
         for (std::size_t i = 0; i < children.size(); ++i) {
             child_costs[i] = costs[layout.slot(children[i].population, children[i].chromosome)];
         }
@@ -360,13 +345,13 @@ private:
         return found->second;
     }
 
-    // Mating reads across a whole population, so one population must fit one storage binding: refused when the
-    // GA is set up, before any work.
-    void check_population_fits_binding(const VulkanBatch& batch) const {
+    // Mating reads across a whole population, so one population must fit one buffer (the breed reaches it through
+    // the buffer's address): refused when the GA is set up, before any work.
+    void check_population_fits_buffer(const VulkanBatch& batch) const {
         if (batch.plan.whole_groups) return;
         throw ResourceError("vulkan backend: one population of " + std::to_string(batch.shape().chromosomes) + " x " +
-                            std::to_string(batch.shape().genes) + " genes exceeds the device's storage binding of " +
-                            std::to_string(context_.device_info().max_storage_buffer_range) +
+                            std::to_string(batch.shape().genes) + " genes exceeds the device's largest buffer of " +
+                            std::to_string(batch.limits.max_buffer_bytes) +
                             " bytes, and mating reads across a whole population; use smaller populations or "
                             "--backend cpu");
     }
@@ -533,6 +518,39 @@ private:
         return sequence;
     }
 
+    // Each pair goes to the chunk that holds its first child (a chunk has a record for each of its slots), its
+    // slots relative to the segment (buffer) that holds its population; then each chunk's dispatch counts.
+    void write_pair_records(VulkanBatch& batch, const std::vector<BredPair>& pairs, std::uint32_t generation) {
+        const TileLayout& layout = batch.layout();
+        const std::vector<TileChunk>& chunks = batch.plan.chunks;
+        auto* records = static_cast<std::uint32_t*>(batch.children.mapped());
+        std::vector<std::uint32_t> counts(chunks.size(), 0);
+        for (const BredPair& pair : pairs) {
+            const std::uint64_t tile = layout.slot(pair.population, pair.first_child) / layout.tile_width;
+            const auto k = std::size_t(std::upper_bound(chunks.begin(), chunks.end(), tile,
+                                                        [](std::uint64_t t, const TileChunk& c) { return t < c.first_tile; }) -
+                                       chunks.begin() - 1);
+            const std::uint64_t segment_slot = (chunks[k].first_tile - chunks[k].first_tile_in_segment) * layout.tile_width;
+            auto slot = [&](std::uint32_t c) { return std::uint32_t(layout.slot(pair.population, c) - segment_slot); };
+            std::uint32_t* record = records + (batch.children_offset[k] * 16 + std::uint64_t(counts[k]++) * kPairRecordBytes) / 4;
+            record[0] = slot(pair.first_child);
+            record[1] = slot(pair.second_child);
+            record[2] = slot(pair.father);
+            record[3] = slot(pair.mother);
+            record[4] = pair.index;
+            record[5] = (pair.write_first ? 1u : 0u) | (pair.write_second ? 2u : 0u);
+            record[6] = record[7] = 0;
+        }
+        auto* dispatch = static_cast<std::uint8_t*>(batch.breed_dispatch.mapped());
+        for (std::size_t k = 0; k < chunks.size(); ++k) {
+            const shaders::GaBreedDispatch dispatch_counts{
+                {(counts[k] + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, counts[k], generation};
+            std::memcpy(dispatch + k * batch.dispatch_stride, &dispatch_counts, sizeof(dispatch_counts));
+        }
+        batch.children.flush();
+        batch.breed_dispatch.flush();
+    }
+
     std::unique_ptr<vk::Sequence> record_breed(const VulkanBatch& batch) {
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
@@ -541,14 +559,15 @@ private:
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
             const TileChunk& chunk = batch.plan.chunks[k];
-            const shaders::GaBreedPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
+            const std::uint64_t segment_tile = chunk.first_tile - chunk.first_tile_in_segment;
+            const shaders::GaBreedPush push{batch.gene_segments[chunk.segment].device_address(),
+                                            batch.costs.device_address() + segment_tile * batch.slot_tile_bytes(),
+                                            static_cast<std::uint32_t>(segment_tile), layout.tiles_per_population,
                                             std::uint32_t(batch.ga.seed), std::uint32_t(batch.ga.seed >> 32)};
             const std::uint64_t capacity = (k + 1 < batch.children_offset.size() ? batch.children_offset[k + 1]
                                                                                   : batch.children.size() / 16) -
                                            batch.children_offset[k];
             const vk::BufferRange bindings[] = {
-                batch.genes_of(chunk),
-                batch.slots_of(batch.costs, chunk),
                 {&batch.target_rows},
                 {&batch.row_of_population},
                 {&batch.children, batch.children_offset[k] * 16, capacity * 16},

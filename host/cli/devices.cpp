@@ -36,7 +36,9 @@ int run_devices(int argc, char** argv) {
                   << d.max_workgroup_invocations << ", shared memory " << (d.max_shared_memory_bytes >> 10)
                   << " KiB, push constants " << d.max_push_constant_bytes << " B, subgroup " << d.subgroup_size << "\n"
                   << "    timestamps " << (d.timestamps ? "yes" : "no") << ", VK_KHR_push_descriptor "
-                  << (d.push_descriptors ? "yes" : "no") << (d.usable() ? "" : "  (not usable by popengine)") << "\n";
+                  << (d.push_descriptors ? "yes" : "no") << ", bufferDeviceAddress "
+                  << (d.buffer_device_address ? "yes" : "no")
+                  << (d.usable() ? "" : "  (not usable by popengine: it lacks " + d.missing() + ")") << "\n";
     }
     return 0;
 }

@@ -277,6 +277,13 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
     info.push_descriptors = std::any_of(extensions.begin(), extensions.end(), [](const auto& e) {
         return std::strcmp(e.extensionName, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME) == 0;
     });
+    if (basic.apiVersion >= VK_API_VERSION_1_2) {
+        VkPhysicalDeviceBufferDeviceAddressFeatures address{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_BUFFER_DEVICE_ADDRESS_FEATURES};
+        VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+        features.pNext = &address;
+        fn.vkGetPhysicalDeviceFeatures2(device, &features);
+        info.buffer_device_address = address.bufferDeviceAddress == VK_TRUE;
+    }
     const std::optional<std::uint32_t> family = compute_queue_family(fn, device);
     info.has_compute_queue = family.has_value();
     if (family) {
@@ -306,6 +313,17 @@ std::string DeviceInfo::type_name() const {
         case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
         default: return "other";
     }
+}
+
+std::string DeviceInfo::missing() const {
+    std::string lacks;
+    auto add = [&](bool present, const char* what) {
+        if (!present) lacks += (lacks.empty() ? "" : ", ") + std::string(what);
+    };
+    add(has_compute_queue, "a compute queue");
+    add(push_descriptors, "VK_KHR_push_descriptor");
+    add(buffer_device_address, "bufferDeviceAddress");
+    return lacks;
 }
 
 std::uint64_t validation_message_count() { return validation_messages.load(); }
@@ -354,9 +372,9 @@ Context::Context(Options options)
                 throw Error("Vulkan: device index " + std::to_string(*options.device_index) + " requested but only " +
                             std::to_string(devices.size()) + " device(s) exist (see `popengine devices`)");
             }
-            if (!describe(fn_, devices[*options.device_index], *options.device_index).usable()) {
-                throw Error("Vulkan: device " + std::to_string(*options.device_index) +
-                            " has no compute queue or lacks VK_KHR_push_descriptor");
+            const DeviceInfo requested = describe(fn_, devices[*options.device_index], *options.device_index);
+            if (!requested.usable()) {
+                throw Error("Vulkan: device " + std::to_string(*options.device_index) + " lacks " + requested.missing());
             }
             chosen = options.device_index;
         } else {
@@ -368,7 +386,9 @@ Context::Context(Options options)
                     chosen = i;
                 }
             }
-            if (!chosen) throw Error("Vulkan: no device has a compute queue and VK_KHR_push_descriptor");
+            if (!chosen) {
+                throw Error("Vulkan: no device has a compute queue, VK_KHR_push_descriptor and bufferDeviceAddress");
+            }
         }
         physical_ = devices[*chosen];
         info_ = describe(fn_, physical_, *chosen);
@@ -382,7 +402,10 @@ Context::Context(Options options)
         queue_info.queueCount = 1;
         queue_info.pQueuePriorities = &priority;
         const char* extensions[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+        VkPhysicalDeviceBufferDeviceAddressFeatures address{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_BUFFER_DEVICE_ADDRESS_FEATURES};
+        address.bufferDeviceAddress = VK_TRUE;
         VkDeviceCreateInfo device_info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+        device_info.pNext = &address;
         device_info.queueCreateInfoCount = 1;
         device_info.pQueueCreateInfos = &queue_info;
         device_info.enabledExtensionCount = 1;
@@ -573,13 +596,17 @@ Buffer::Buffer(Context& context, VkDeviceSize bytes, MemoryUse use) : context_(&
     VkBufferCreateInfo buffer_info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     buffer_info.size = bytes;
     buffer_info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
-                        VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT;
+                        VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
+                        VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
     buffer_info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     check(fn.vkCreateBuffer(context.device(), &buffer_info, nullptr, &buffer_), "vkCreateBuffer");
     try {
         VkMemoryRequirements requirements{};
         fn.vkGetBufferMemoryRequirements(context.device(), buffer_, &requirements);
+        VkMemoryAllocateFlagsInfo flags_info{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+        flags_info.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
         VkMemoryAllocateInfo allocate{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+        allocate.pNext = &flags_info;
         allocate.allocationSize = requirements.size;
         allocate.memoryTypeIndex = context.memory_type_for(requirements.memoryTypeBits, use);
         VkResult result = fn.vkAllocateMemory(context.device(), &allocate, nullptr, &memory_);
@@ -597,6 +624,11 @@ Buffer::Buffer(Context& context, VkDeviceSize bytes, MemoryUse use) : context_(&
         release();
         throw;
     }
+}
+
+VkDeviceAddress Buffer::device_address() const {
+    const VkBufferDeviceAddressInfo info{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO, nullptr, buffer_};
+    return context_->fn().vkGetBufferDeviceAddress(context_->device(), &info);
 }
 
 // The whole allocation: VK_WHOLE_SIZE from 0 needs no rounding to nonCoherentAtomSize.

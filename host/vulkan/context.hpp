@@ -45,6 +45,9 @@ struct DeviceInfo {
     std::uint32_t subgroup_size = 0;
     bool unified_memory = false;            // a memory type that is device-local and host-visible at once
     bool push_descriptors = false;
+    // bufferDeviceAddress (core in Vulkan 1.2, required in 1.3): the breed shader reaches a whole population
+    // through a pointer, since one population may exceed one storage binding.
+    bool buffer_device_address = false;
     // Timestamps on the compute queue family popengine uses (its timestampValidBits, not the device-wide
     // timestampComputeAndGraphics, which a compute-only family may lack).
     bool timestamps = false;
@@ -54,7 +57,9 @@ struct DeviceInfo {
     PipelineCacheKey pipeline_cache_key;
 
     std::string type_name() const;
-    bool usable() const { return push_descriptors && has_compute_queue; }
+    bool usable() const { return push_descriptors && buffer_device_address && has_compute_queue; }
+    // What usable() lacks, for messages: "" when usable.
+    std::string missing() const;
 };
 
 // Lists the physical devices the loader sees. Throws Error when no loader can be opened.
@@ -97,6 +102,8 @@ public:
 
     VkBuffer handle() const { return buffer_; }
     VkDeviceSize size() const { return size_; }
+    // The buffer's address for shaders (GL_EXT_buffer_reference).
+    VkDeviceAddress device_address() const;
     // Host address of the contents where the memory is host-visible (always on lavapipe), else null.
     void* mapped() const { return mapped_; }
     // Where the mapped memory is not host-coherent: after the host writes it, flush() before the device reads;

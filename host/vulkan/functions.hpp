@@ -13,6 +13,7 @@
     X(vkEnumeratePhysicalDevices)              \
     X(vkGetPhysicalDeviceProperties)           \
     X(vkGetPhysicalDeviceProperties2)          \
+    X(vkGetPhysicalDeviceFeatures2)            \
     X(vkGetPhysicalDeviceMemoryProperties)     \
     X(vkGetPhysicalDeviceQueueFamilyProperties) \
     X(vkEnumerateDeviceExtensionProperties)    \
@@ -33,6 +34,7 @@
     X(vkAllocateMemory)                  \
     X(vkFreeMemory)                      \
     X(vkBindBufferMemory)                \
+    X(vkGetBufferDeviceAddress)          \
     X(vkMapMemory)                       \
     X(vkUnmapMemory)                     \
     X(vkFlushMappedMemoryRanges)         \
