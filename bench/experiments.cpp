@@ -74,10 +74,6 @@ struct ThroughputRow {
     std::map<std::string, std::string> skipped;   // engine -> why
 };
 
-bool fits_vulkan_breeding(Backend& backend, std::uint32_t population, std::uint32_t genes) {
-    return std::uint64_t(population) * genes * 4 <= backend.limits().max_binding_bytes;
-}
-
 std::vector<ThroughputRow> measure_throughput(const std::vector<Backend*>& backends, const motion::Reference& reference,
                                               const Options& options) {
     const WholeMotionCost cost(reference);
@@ -89,16 +85,17 @@ std::vector<ThroughputRow> measure_throughput(const std::vector<Backend*>& backe
         row.population = n;
         for (Backend* backend : backends) {
             const std::string engine = "popengine " + backend->name();
-            if (!fits_vulkan_breeding(*backend, n, cost.genes())) {
-                row.skipped[engine] = "a population exceeds one storage binding";
-                continue;
-            }
             const std::uint32_t generations = generations_for(backend->name() == "cpu" ? 2e7 : 2e6, n);
             std::vector<double> loop, whole;
-            for (int r = 0; r < options.repeats; ++r) {
-                const GaTiming timing = time_ga_run(*backend, reference, throughput_config(n, generations));
-                loop.push_back(timing.loop_rate);
-                whole.push_back(timing.run_rate);
+            try {
+                for (int r = 0; r < options.repeats; ++r) {
+                    const GaTiming timing = time_ga_run(*backend, reference, throughput_config(n, generations));
+                    loop.push_back(timing.loop_rate);
+                    whole.push_back(timing.run_rate);
+                }
+            } catch (const ResourceError& refused) {
+                row.skipped[engine] = refused.what();
+                continue;
             }
             row.loop_rate[engine] = median(loop);
             row.run_rate[engine] = median(whole);

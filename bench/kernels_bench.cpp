@@ -122,13 +122,13 @@ std::vector<pe::ChildRecord> realistic_children(const Shape& s) {
 }
 
 bool breeding_fits(pe::Backend& backend, const Shape& s) {
-    return std::uint64_t(s.chromosomes) * s.genes * 4 <= backend.limits().max_binding_bytes;
+    return std::uint64_t(s.chromosomes) * s.genes * 4 <= backend.limits().max_allocation_bytes;
 }
 
 // blend_rate < 0: b drawn per gene (the paper's blending); a fixed b skips those draws, which measures their cost.
 void bench_breed(benchmark::State& state, pe::Backend* backend, Shape s, float blend_rate) {
     if (!breeding_fits(*backend, s)) {
-        state.SkipWithError("a population exceeds one storage binding: breeding reads across a whole population");
+        state.SkipWithError("a population exceeds one buffer: breeding reads across a whole population");
         for (auto _ : state) {
         }
         return;

@@ -98,14 +98,15 @@ int run(int repeats, bool quick) {
                       << fixed(100.0 * m.loop_rate / roofline, 1) << "% |\n" << std::flush;
         };
         for (auto& backend : backends) {
-            if (std::uint64_t(n) * cost.genes() * 4 > backend->limits().max_binding_bytes) {
-                std::cout << "| whole | " << n << " | popengine " << backend->name()
-                          << " | refused: a population exceeds one storage binding | | | | |\n";
-                continue;
-            }
             const auto backend_generations = backend->name() == "cpu" ? generations : std::max(3u, generations / 4);
-            row("popengine " + backend->name(),
-                median_of(repeats, [&] { return time_popengine(*backend, reference, throughput_config(n, backend_generations)); }));
+            try {
+                row("popengine " + backend->name(), median_of(repeats, [&] {
+                        return time_popengine(*backend, reference, throughput_config(n, backend_generations));
+                    }));
+            } catch (const ResourceError& refused) {
+                std::cout << "| whole | " << n << " | popengine " << backend->name() << " | refused: " << refused.what()
+                          << " | | | | |\n";
+            }
         }
         row("plain C++ loop (1 thread)", plain);
     }
