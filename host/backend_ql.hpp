@@ -1,13 +1,17 @@
-// Q-learning as a backend operation (Backend::learn_ql): the problem a batch of learners learns, how they learn
-// it, and what comes back, in the layouts of kernels/ql.h. The QL driver (host/ql) builds these from a reference
-// motion and a ql::Config; both backends run every learner from the same kernel source.
+// Q-learning as a backend operation (Backend::learn_ql, or a QlSession over several calls): the problem a batch of
+// learners learns, how they learn it, and what comes back, in the layouts of kernels/ql.h. The QL driver (host/ql)
+// builds these from a reference motion and a ql::Config; both backends run every learner from the same kernel
+// source.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
 namespace pe {
+
+class Backend;
 
 // One learner per (character, transform); every character learns the same problem.
 struct QlProblem {
@@ -24,6 +28,8 @@ struct QlProblem {
 // One call learns iterations [first_iteration, end_iteration) of them, from start_q_tables (laid out as
 // QlLearned::q_tables) or, when that is empty, from Q = 0; learner_errors then holds those iterations only. So a
 // run learned in several calls, each continuing the last one's tables, equals the run learned in one.
+// open_session: the call learns nothing and returns the session (QlLearned::session) that learns that span;
+// start_ql() below is how callers ask for one.
 struct QlSchedule {
     std::uint32_t characters = 1;
     std::uint32_t iterations = 1;
@@ -35,9 +41,12 @@ struct QlSchedule {
     bool keep_q_tables = false;
     std::uint32_t first_iteration = 0, end_iteration = 1;
     std::span<const float> start_q_tables;
+    bool open_session = false;
 
     std::uint32_t learned_iterations() const { return end_iteration - first_iteration; }
 };
+
+class QlSession;
 
 struct QlLearned {
     std::vector<float> learner_errors;           // [iteration][transform][character]: sums over frames
@@ -45,6 +54,68 @@ struct QlLearned {
     std::vector<float> q_tables;                 // [character][transform][frame][max_actions], when kept
     double learn_seconds = 0;                    // the learning itself, without set-up and read-back
     std::optional<double> device_seconds;        // the device's own time, where it has timestamps
+    std::unique_ptr<QlSession> session;          // QlSchedule::open_session: the session, and nothing else
 };
+
+// What crossed between the caller's memory and the learners' state in a session: bytes each way, and how often
+// the Q tables were read. On Vulkan these are the uploads and downloads (through staging where the memory is not
+// host-visible); on the CPU backend, the copies into and out of the session's own tables.
+struct QlTraffic {
+    std::uint64_t uploaded_bytes = 0;
+    std::uint64_t downloaded_bytes = 0;
+    std::uint32_t q_table_reads = 0;
+};
+
+// The learners of one run kept in the backend between calls: the tables, policies and errors stay where the
+// learning happens (device memory on Vulkan, with the pipeline and buffers made once), and nothing crosses to the
+// host unless read. Learns the schedule's span [first_iteration, end_iteration) as advance() asks, bit for bit
+// what one learn_ql call over the span gives. A session must not outlive the backend that made it.
+class QlSession {
+public:
+    virtual ~QlSession() = default;
+
+    // Learns the iterations from iterations_done() up to end_iteration; nothing is read back. Throws
+    // std::invalid_argument unless iterations_done() < end_iteration <= the schedule's end_iteration.
+    void advance(std::uint32_t end_iteration);
+    std::uint32_t iterations_done() const { return done_; }
+
+    // Reads, each a download on Vulkan; policies() and learner_errors() throw std::logic_error before any advance.
+    std::vector<float> learner_errors();        // [iteration in first_iteration..done)[transform][character]
+    std::vector<std::uint32_t> policies();      // [character][transform][frame]: greedy after the last iteration
+    std::vector<float> q_tables();              // [character][transform][frame][max_actions], zero-padded
+
+    double learn_seconds() const { return learn_seconds_; }                    // summed over advance() calls
+    std::optional<double> device_seconds() const { return device_seconds_; }   // likewise, where timestamped
+    const QlTraffic& traffic() const { return traffic_; }
+
+protected:
+    // Throws std::invalid_argument unless first_iteration < end_iteration <= iterations.
+    explicit QlSession(const QlSchedule& schedule);
+    void count_upload(std::uint64_t bytes) { traffic_.uploaded_bytes += bytes; }
+    void count_download(std::uint64_t bytes) { traffic_.downloaded_bytes += bytes; }
+    void add_device_seconds(double seconds) { device_seconds_ = device_seconds_.value_or(0) + seconds; }
+
+private:
+    // The backend's work: learn_iterations(first, end) learns [first, end) and returns the seconds the learning
+    // itself took (without recording or set-up); read_learner_errors reads the rows of the first `iterations`.
+    virtual double learn_iterations(std::uint32_t first, std::uint32_t end) = 0;
+    virtual std::vector<float> read_learner_errors(std::uint32_t iterations) = 0;
+    virtual std::vector<std::uint32_t> read_policies() = 0;
+    virtual std::vector<float> read_q_tables() = 0;
+    void check_learned(const char* what) const;
+
+    std::uint32_t first_, end_, done_;
+    double learn_seconds_ = 0;
+    std::optional<double> device_seconds_;
+    QlTraffic traffic_;
+};
+
+// A session of `backend` for `schedule`'s span, made through Backend::learn_ql (QlSchedule::open_session), which
+// both backends forward to their QL learners. Throws ResourceError before any work where the batch does not fit.
+std::unique_ptr<QlSession> start_ql(Backend& backend, const QlProblem& problem, QlSchedule schedule);
+
+// What a backend's learn_ql returns from the session it started for `schedule`: the session where
+// schedule.open_session; else the span learned in one advance and read back (the tables where kept).
+QlLearned learned_through(std::unique_ptr<QlSession> session, const QlSchedule& schedule);
 
 }  // namespace pe

@@ -1,5 +1,6 @@
-// Backend::learn_ql on a Vulkan device (shaders/ql.comp): a whole run (every iteration of every character) is one submit, and nothing
-// goes back to the host until it is done.
+// Backend::learn_ql on a Vulkan device (shaders/ql.comp), through a session that keeps every learner's state in
+// device memory for the run: each call (advance) is one submit of its iterations of every character, and nothing
+// goes back to the host unless read (a checkpoint, the end).
 //
 // Why the run is sliced into several dispatches: llvmpipe (lavapipe) ends every shader invocation's loops after
 // 65535 loop iterations in total (LP_MAX_TGSI_LOOP_ITERATIONS, "shared between every loop in a shader"), silently:
@@ -219,8 +220,9 @@ std::vector<Chunk> allocate_chunks(vk::Context& context, const Plan& plan, const
         Chunk& chunk = chunks.emplace_back();
         chunk.first_character = first;
         chunk.characters = std::min(plan.chunk_characters, schedule.characters - first);
-        chunk.tables = vk::Buffer(context, table_bytes(problem, chunk.characters, plan.lanes),
-                                  schedule.keep_q_tables ? vk::MemoryUse::readback : vk::MemoryUse::device);
+        // Tables are read only when asked (a checkpoint, the end): device-local, through staging where the
+        // host cannot map it.
+        chunk.tables = vk::Buffer(context, table_bytes(problem, chunk.characters, plan.lanes), vk::MemoryUse::device);
         chunk.errors = vk::Buffer(context, error_bytes(problem, schedule, chunk.characters), vk::MemoryUse::readback);
         chunk.policies = vk::Buffer(context, policy_bytes(problem, chunk.characters), vk::MemoryUse::readback);
         chunk.states = vk::Buffer(context, state_bytes(problem, chunk.characters, plan.splits_episodes), vk::MemoryUse::device);
@@ -228,47 +230,17 @@ std::vector<Chunk> allocate_chunks(vk::Context& context, const Plan& plan, const
     return chunks;
 }
 
-// One dispatch over every chunk.
+// One dispatch over every chunk, after a barrier: it orders the dispatch after every earlier one, of this
+// submit or of the session's earlier submits.
 void dispatch_chunks(vk::Sequence& sequence, const vk::Pipeline& pipeline, const Plan& plan, const QlProblem& problem,
                      const DeviceProblem& device, const std::vector<Chunk>& chunks, Push push) {
+    sequence.barrier();
     for (const Chunk& chunk : chunks) {
         push.first_character = chunk.first_character;
         push.characters = chunk.characters;
         const vk::BufferRange bindings[] = {{&device.floats}, {&device.counts}, {&chunk.tables},
                                             {&chunk.errors},  {&chunk.policies}, {&chunk.states}};
         sequence.dispatch(pipeline, bindings, &push, std::uint32_t(workgroups(problem, chunk.characters, plan.lanes)));
-    }
-}
-
-// The zeroing, then every slice of every iteration, a barrier before each but the first.
-void record_learning(vk::Sequence& sequence, const vk::Pipeline& pipeline, const Plan& plan, const QlProblem& problem,
-                     const QlSchedule& schedule, const DeviceProblem& device, const std::vector<Chunk>& chunks) {
-    Push push{.key_low = std::uint32_t(schedule.seed), .key_high = std::uint32_t(schedule.seed >> 32),
-              .steps = schedule.steps, .alpha = schedule.alpha, .gamma = schedule.gamma, .lambda = schedule.lambda,
-              .trace_reach = plan.trace_reach, .first_iteration = schedule.first_iteration};
-    bool first = true;
-    const auto next_dispatch = [&](const Push& filled) {
-        if (!first) sequence.barrier();
-        first = false;
-        dispatch_chunks(sequence, pipeline, plan, problem, device, chunks, filled);
-    };
-    for (const RowRange& rows : plan.zeroing) {
-        Push zero = push;
-        zero.first_frame = rows.first;
-        zero.end_frame = rows.end;
-        zero.flags = kZeroRows;
-        next_dispatch(zero);
-    }
-    for (std::uint32_t i = schedule.first_iteration; i < schedule.end_iteration; ++i) {
-        push.iteration = i;
-        push.epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
-        for (const Slice& slice : plan.slices) {
-            push.first_step = slice.first.step;
-            push.first_frame = slice.first.frame;
-            push.end_step = slice.end.step;
-            push.end_frame = slice.end.frame;
-            next_dispatch(push);
-        }
     }
 }
 
@@ -294,59 +266,134 @@ void for_each_q_value(const Chunk& chunk, const QlProblem& problem, std::uint32_
     }
 }
 
-// The schedule's start tables into each chunk's lane-interleaved workgroups.
-void upload_start_tables(vk::Context& context, std::vector<Chunk>& chunks, const QlProblem& problem,
-                         const QlSchedule& schedule, std::uint32_t lanes) {
-    for (Chunk& chunk : chunks) {
-        std::vector<float> tiled(chunk.tables.size() / 4, 0.0f);
-        for_each_q_value(chunk, problem, lanes, [&](std::uint64_t tile, std::uint64_t q) {
-            tiled[tile] = schedule.start_q_tables[q];
-        });
-        context.upload(chunk.tables, 0, tiled.data(), chunk.tables.size());
+// The learners of a run on the device: the problem, tables, errors, policies and episode states are uploaded or
+// allocated once, with the pipeline, and stay for the session; each advance() is one submit of its iterations'
+// slices, and only the reads download anything.
+class VulkanQlSession final : public QlSession {
+public:
+    VulkanQlSession(vk::Context& context, const QlProblem& problem, const QlSchedule& schedule)
+        : QlSession(schedule),
+          context_(context),
+          problem_(problem),
+          schedule_(schedule),
+          plan_(plan_for(context.device_info(), problem, schedule)),
+          device_(upload_problem(context, problem)),
+          chunks_(allocate_chunks(context, plan_, problem, schedule)),
+          pipeline_(context.pipeline(kShader, {plan_.lanes, problem.frames, problem.transforms, problem.max_actions})) {
+        schedule_.start_q_tables = {};   // the caller's, read once here
+        count_upload(device_.floats.size() + device_.counts.size());
+        if (schedule.start_q_tables.empty()) zero_tables();
+        else upload_start_tables(schedule.start_q_tables);
     }
-}
 
-// Chunks are whole characters: policies concatenate, errors interleave by (iteration, transform).
-void read_chunk(vk::Context& context, const Chunk& chunk, const QlProblem& problem, const QlSchedule& schedule,
-                std::uint32_t lanes, QlLearned& learned) {
-    std::vector<float> staging(chunk.errors.size() / 4);
-    context.download(chunk.errors, 0, staging.data(), chunk.errors.size());
-    for (std::uint32_t row = 0; row < schedule.learned_iterations() * problem.transforms; ++row) {
-        std::copy_n(staging.begin() + std::size_t(row) * chunk.characters, chunk.characters,
-                    learned.learner_errors.begin() + std::size_t(row) * schedule.characters + chunk.first_character);
+private:
+    // The push constants every dispatch of the session shares. Errors are indexed from the session's first
+    // iteration, so the errors buffer holds every iteration learned so far.
+    Push shared_push() const {
+        return {.key_low = std::uint32_t(schedule_.seed), .key_high = std::uint32_t(schedule_.seed >> 32),
+                .steps = schedule_.steps, .alpha = schedule_.alpha, .gamma = schedule_.gamma,
+                .lambda = schedule_.lambda, .trace_reach = plan_.trace_reach,
+                .first_iteration = schedule_.first_iteration};
     }
-    const std::uint64_t first_learner = std::uint64_t(chunk.first_character) * problem.transforms;
-    context.download(chunk.policies, 0, learned.policies.data() + first_learner * problem.frames, chunk.policies.size());
-    if (!schedule.keep_q_tables) return;
-    staging.resize(chunk.tables.size() / 4);
-    context.download(chunk.tables, 0, staging.data(), chunk.tables.size());
-    for_each_q_value(chunk, problem, lanes, [&](std::uint64_t tile, std::uint64_t q) { learned.q_tables[q] = staging[tile]; });
-}
+
+    void zero_tables() {
+        vk::Sequence sequence(context_);
+        for (const RowRange& rows : plan_.zeroing) {
+            Push zero = shared_push();
+            zero.first_frame = rows.first;
+            zero.end_frame = rows.end;
+            zero.flags = kZeroRows;
+            dispatch_chunks(sequence, pipeline_, plan_, problem_, device_, chunks_, zero);
+        }
+        sequence.run();
+    }
+
+    // The start tables into each chunk's lane-interleaved workgroups.
+    void upload_start_tables(std::span<const float> start_q_tables) {
+        for (Chunk& chunk : chunks_) {
+            std::vector<float> tiled(chunk.tables.size() / 4, 0.0f);
+            for_each_q_value(chunk, problem_, plan_.lanes,
+                             [&](std::uint64_t tile, std::uint64_t q) { tiled[tile] = start_q_tables[q]; });
+            context_.upload(chunk.tables, 0, tiled.data(), chunk.tables.size());
+            count_upload(chunk.tables.size());
+        }
+    }
+
+    // Every slice of iterations [first, end), in one submit.
+    double learn_iterations(std::uint32_t first, std::uint32_t end) override {
+        vk::Sequence sequence(context_);
+        Push push = shared_push();
+        for (std::uint32_t i = first; i < end; ++i) {
+            push.iteration = i;
+            push.epsilon = kernel::ql_epsilon(i, schedule_.iterations, schedule_.epsilon_first, schedule_.epsilon_last);
+            for (const Slice& slice : plan_.slices) {
+                push.first_step = slice.first.step;
+                push.first_frame = slice.first.frame;
+                push.end_step = slice.end.step;
+                push.end_frame = slice.end.frame;
+                dispatch_chunks(sequence, pipeline_, plan_, problem_, device_, chunks_, push);
+            }
+        }
+        const auto start = std::chrono::steady_clock::now();
+        sequence.run();
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (auto ns = sequence.last_run_device_ns()) add_device_seconds(*ns * 1e-9);
+        return seconds;
+    }
+
+    // Chunks are whole characters: errors interleave by (iteration, transform), of which the first `iterations`
+    // rows are downloaded.
+    std::vector<float> read_learner_errors(std::uint32_t iterations) override {
+        const std::size_t rows = std::size_t(iterations) * problem_.transforms;
+        std::vector<float> errors(rows * schedule_.characters);
+        for (const Chunk& chunk : chunks_) {
+            std::vector<float> staging(rows * chunk.characters);
+            context_.download(chunk.errors, 0, staging.data(), staging.size() * 4);
+            count_download(staging.size() * 4);
+            for (std::size_t row = 0; row < rows; ++row) {
+                std::copy_n(staging.begin() + row * chunk.characters, chunk.characters,
+                            errors.begin() + row * schedule_.characters + chunk.first_character);
+            }
+        }
+        return errors;
+    }
+
+    // Chunks are whole characters: policies concatenate.
+    std::vector<std::uint32_t> read_policies() override {
+        std::vector<std::uint32_t> policies(std::size_t(schedule_.characters) * problem_.transforms * problem_.frames);
+        for (const Chunk& chunk : chunks_) {
+            const std::uint64_t first_learner = std::uint64_t(chunk.first_character) * problem_.transforms;
+            context_.download(chunk.policies, 0, policies.data() + first_learner * problem_.frames, chunk.policies.size());
+            count_download(chunk.policies.size());
+        }
+        return policies;
+    }
+
+    std::vector<float> read_q_tables() override {
+        std::vector<float> tables(std::size_t(schedule_.characters) * problem_.transforms * problem_.frames *
+                                      problem_.max_actions, 0.0f);
+        for (const Chunk& chunk : chunks_) {
+            std::vector<float> staging(chunk.tables.size() / 4);
+            context_.download(chunk.tables, 0, staging.data(), chunk.tables.size());
+            count_download(chunk.tables.size());
+            for_each_q_value(chunk, problem_, plan_.lanes, [&](std::uint64_t tile, std::uint64_t q) { tables[q] = staging[tile]; });
+        }
+        return tables;
+    }
+
+    vk::Context& context_;
+    const QlProblem problem_;
+    QlSchedule schedule_;
+    const Plan plan_;
+    const DeviceProblem device_;
+    std::vector<Chunk> chunks_;
+    const vk::Pipeline& pipeline_;
+};
 
 }  // namespace
 
 QlLearned learn_ql_on_vulkan(vk::Context& context, const QlProblem& problem, const QlSchedule& schedule) {
-    const Plan plan = plan_for(context.device_info(), problem, schedule);
-    const DeviceProblem device = upload_problem(context, problem);
-    std::vector<Chunk> chunks = allocate_chunks(context, plan, problem, schedule);
-    if (!schedule.start_q_tables.empty()) upload_start_tables(context, chunks, problem, schedule, plan.lanes);
-    const vk::Pipeline& pipeline =
-        context.pipeline(kShader, {plan.lanes, problem.frames, problem.transforms, problem.max_actions});
-    vk::Sequence sequence(context);
-    record_learning(sequence, pipeline, plan, problem, schedule, device, chunks);
-
-    const auto start = std::chrono::steady_clock::now();
-    sequence.run();
-    QlLearned learned;
-    learned.learn_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (auto ns = sequence.last_run_device_ns()) learned.device_seconds = *ns * 1e-9;
-
-    const std::uint64_t learners = std::uint64_t(schedule.characters) * problem.transforms;
-    learned.learner_errors.resize(std::size_t(schedule.learned_iterations()) * learners);
-    learned.policies.resize(learners * problem.frames);
-    if (schedule.keep_q_tables) learned.q_tables.assign(learners * problem.frames * problem.max_actions, 0.0f);
-    for (const Chunk& chunk : chunks) read_chunk(context, chunk, problem, schedule, plan.lanes, learned);
-    return learned;
+    return learned_through(std::make_unique<VulkanQlSession>(context, problem, schedule), schedule);
 }
 
 }  // namespace pe

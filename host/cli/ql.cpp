@@ -156,6 +156,9 @@ int run_ql(int argc, char** argv) {
     // A run resumed from its last checkpoint learns nothing more.
     if (result.q_updates > 0) std::cout << double(result.q_updates) / result.learn_seconds / 1e6 << " M Q-updates/s\n";
     else std::cout << "nothing left to learn after the checkpoint\n";
+    // The tables stay in the backend for the run (QlSession): only the problem, the results and checkpoints cross.
+    std::cout << "host <-> backend: " << result.traffic.uploaded_bytes << " bytes up, " << result.traffic.downloaded_bytes
+              << " bytes down, Q tables read " << result.traffic.q_table_reads << " times\n";
     std::cout << std::setprecision(3) << "error (mean |learned - original|): iteration 1 " << result.error_mean.front()
               << ", iteration " << config.iterations << " mean " << result.error_mean.back() << " min "
               << result.error_min.back() << " max " << result.error_max.back() << "; best character "

@@ -63,7 +63,7 @@ QlProblem problem_of(const motion::Reference& reference, const std::vector<std::
 }
 
 // The results live in host memory on both backends; a batch whose results cannot fit is refused up front.
-// `tables`: the Q tables come back to the host (kept, or passed between calls).
+// `tables`: the Q tables come back to the host (kept, or checkpointed).
 void check_host_memory(const Config& config, const QlProblem& problem, bool tables) {
     const std::uint64_t per_character =
         std::uint64_t(problem.transforms) *
@@ -141,8 +141,8 @@ Checkpoint starting_state(const Config& config, const motion::Reference& referen
     return resumed;
 }
 
-// The end of the backend's next call: the next checkpoint, the next iteration when progress is reported, or the
-// end of the run.
+// The end of the session's next advance: the next checkpoint, the next iteration when progress is reported, or
+// the end of the run.
 std::uint32_t call_end(std::uint32_t done, const Config& config, bool reports_progress) {
     std::uint64_t end = config.iterations;
     if (!config.checkpoint_path.empty()) {
@@ -152,29 +152,45 @@ std::uint32_t call_end(std::uint32_t done, const Config& config, bool reports_pr
     return std::uint32_t(end);
 }
 
-// Learns from `state` to the end of the run, call by call, checkpointing and reporting as it goes.
+// Brings `state` up to the session's iterations: the errors after the `resumed` ones the run started from, the
+// policies, and the Q tables where asked.
+void read_state(QlSession& session, std::size_t resumed, bool tables, Checkpoint& state) {
+    const std::vector<float> errors = session.learner_errors();
+    state.learner_errors.resize(resumed);
+    state.learner_errors.insert(state.learner_errors.end(), errors.begin(), errors.end());
+    state.policies = session.policies();
+    if (tables) state.q_tables = session.q_tables();
+    state.iterations_done = session.iterations_done();
+}
+
+// Learns from `state` to the end of the run in one backend session, call by call, checkpointing and reporting as
+// it goes. The tables stay in the backend: they are read for a checkpoint and, where kept, at the end.
 void learn(Backend& backend, const QlProblem& problem, const Config& config, const Progress& progress,
            Checkpoint& state, Result& result) {
-    const bool segmented = !config.checkpoint_path.empty() || progress;
+    if (state.iterations_done == config.iterations) return;   // resumed from the last checkpoint: nothing to learn
     QlSchedule schedule = schedule_of(config);
-    schedule.keep_q_tables = config.keep_q_tables || segmented;
-    while (state.iterations_done < config.iterations) {
-        schedule.first_iteration = state.iterations_done;
-        schedule.end_iteration = call_end(state.iterations_done, config, bool(progress));
-        schedule.start_q_tables = state.q_tables;   // empty at the start of a new run: Q = 0
-        QlLearned learned = backend.learn_ql(problem, schedule);
-        state.learner_errors.insert(state.learner_errors.end(), learned.learner_errors.begin(), learned.learner_errors.end());
-        state.policies = std::move(learned.policies);
-        state.q_tables = std::move(learned.q_tables);
-        state.iterations_done = schedule.end_iteration;
-        result.learn_seconds += learned.learn_seconds;
-        if (learned.device_seconds) result.device_seconds = result.device_seconds.value_or(0) + *learned.device_seconds;
-        result.q_updates += std::uint64_t(config.characters) * problem.transforms * schedule.learned_iterations() *
-                            config.steps * problem.frames;
-        const bool due = state.iterations_done % config.checkpoint_every == 0 || state.iterations_done == config.iterations;
-        if (!config.checkpoint_path.empty() && due) write_checkpoint(config.checkpoint_path, state);
-        if (progress) progress(state.iterations_done);
+    schedule.first_iteration = state.iterations_done;
+    schedule.start_q_tables = state.q_tables;   // empty at the start of a new run: Q = 0
+    const std::unique_ptr<QlSession> session = start_ql(backend, problem, schedule);
+    const std::size_t resumed = state.learner_errors.size();
+    while (session->iterations_done() < config.iterations) {
+        const std::uint32_t first = session->iterations_done();
+        session->advance(call_end(first, config, bool(progress)));
+        const std::uint32_t done = session->iterations_done();
+        result.q_updates += std::uint64_t(config.characters) * problem.transforms * (done - first) * config.steps *
+                            problem.frames;
+        const bool due = done % config.checkpoint_every == 0 || done == config.iterations;
+        if (!config.checkpoint_path.empty() && due) {
+            read_state(*session, resumed, true, state);
+            write_checkpoint(config.checkpoint_path, state);
+        }
+        if (progress) progress(done);
     }
+    // The last iteration's checkpoint has read everything already.
+    if (state.iterations_done != config.iterations) read_state(*session, resumed, config.keep_q_tables, state);
+    result.learn_seconds = session->learn_seconds();
+    result.device_seconds = session->device_seconds();
+    result.traffic = session->traffic();
 }
 
 }  // namespace
@@ -234,7 +250,7 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     Result result;
     result.action_values = action_values_for(reference, config);
     const QlProblem problem = problem_of(reference, result.action_values);
-    check_host_memory(config, problem, config.keep_q_tables || !config.checkpoint_path.empty() || progress);
+    check_host_memory(config, problem, config.keep_q_tables || !config.checkpoint_path.empty());
     Checkpoint state = starting_state(config, reference, problem);
     learn(backend, problem, config, progress, state, result);
 

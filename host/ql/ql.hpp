@@ -66,6 +66,10 @@ struct Result {
     std::uint64_t q_updates = 0;   // B x T x iterations x steps x F, of the iterations this run learned (not resumed)
     double learn_seconds = 0;      // the learning itself: the dispatches with their submits, or the threaded loops
     std::optional<double> device_seconds;   // Vulkan: the device's own time, where it has timestamps
+    // What crossed between host and backend in the run's session: the problem (and resumed tables) up; the
+    // errors and policies once at the end, the tables only for checkpoints and keep_q_tables; nothing per
+    // iteration (progress reports only count them).
+    QlTraffic traffic;
 
     // The greedy policy's motion of one character, shaped like the reference.
     motion::Reference motion(const motion::Reference& reference, std::uint32_t character) const;
@@ -79,9 +83,10 @@ std::vector<std::vector<float>> action_values_for(const motion::Reference& refer
 using Progress = std::function<void(std::uint32_t iterations_done)>;
 
 // Learns the reference with B characters. Throws InputError for a bad config, reference or checkpoint,
-// ResourceError when the batch does not fit the backend's memory, all before any work. With a progress callback
-// (or checkpoints) the backend learns an iteration (or the iterations up to the next checkpoint) per call, its
-// Q tables passed from each call to the next: the same results as one call.
+// ResourceError when the batch does not fit the backend's memory, all before any work. The run is one backend
+// session (QlSession): with a progress callback (or checkpoints) it advances an iteration (or up to the next
+// checkpoint) at a time, its Q tables kept in the backend between advances and read back only for a checkpoint
+// and, with keep_q_tables, at the end: the same results as one advance.
 Result run(Backend& backend, const motion::Reference& reference, const Config& config, const Progress& progress = {});
 
 // A walking-like stand-in reference: F frames of waist z and y translation (cm) and the x-rotations of both hips

@@ -1,0 +1,70 @@
+// The backend-neutral half of QlSession (host/backend_ql.hpp): argument checks, counts, and the two ways a
+// backend's learn_ql uses a session.
+#include <stdexcept>
+#include <string>
+
+#include "backend.hpp"
+
+namespace pe {
+
+QlSession::QlSession(const QlSchedule& schedule)
+    : first_(schedule.first_iteration), end_(schedule.end_iteration), done_(schedule.first_iteration) {
+    if (first_ >= end_ || end_ > schedule.iterations) {
+        throw std::invalid_argument("QlSession: iterations [" + std::to_string(first_) + ", " + std::to_string(end_) +
+                                    ") are not a non-empty span of the schedule's " +
+                                    std::to_string(schedule.iterations));
+    }
+}
+
+void QlSession::advance(std::uint32_t end_iteration) {
+    if (end_iteration <= done_ || end_iteration > end_) {
+        throw std::invalid_argument("QlSession::advance: end iteration " + std::to_string(end_iteration) +
+                                    " is not in (" + std::to_string(done_) + ", " + std::to_string(end_) + "]");
+    }
+    learn_seconds_ += learn_iterations(done_, end_iteration);
+    done_ = end_iteration;
+}
+
+void QlSession::check_learned(const char* what) const {
+    // Policies and errors are written by an iteration's roll-out: before the first there are none.
+    if (done_ == first_) throw std::logic_error(std::string("QlSession::") + what + ": no iteration learned yet");
+}
+
+std::vector<float> QlSession::learner_errors() {
+    check_learned("learner_errors");
+    return read_learner_errors(done_ - first_);
+}
+
+std::vector<std::uint32_t> QlSession::policies() {
+    check_learned("policies");
+    return read_policies();
+}
+
+std::vector<float> QlSession::q_tables() {
+    ++traffic_.q_table_reads;
+    return read_q_tables();
+}
+
+std::unique_ptr<QlSession> start_ql(Backend& backend, const QlProblem& problem, QlSchedule schedule) {
+    schedule.open_session = true;
+    std::unique_ptr<QlSession> session = std::move(backend.learn_ql(problem, schedule).session);
+    if (!session) throw std::logic_error("the " + backend.name() + " backend made no QL session");
+    return session;
+}
+
+QlLearned learned_through(std::unique_ptr<QlSession> session, const QlSchedule& schedule) {
+    QlLearned learned;
+    if (schedule.open_session) {
+        learned.session = std::move(session);
+        return learned;
+    }
+    session->advance(schedule.end_iteration);
+    learned.learner_errors = session->learner_errors();
+    learned.policies = session->policies();
+    if (schedule.keep_q_tables) learned.q_tables = session->q_tables();
+    learned.learn_seconds = session->learn_seconds();
+    learned.device_seconds = session->device_seconds();
+    return learned;
+}
+
+}  // namespace pe
