@@ -1,8 +1,9 @@
 // Where a gene lives. Chromosomes are stored in tiles of TILE_WIDTH chromosomes ("AoSoA"): inside a tile the
-// genes are gene-major, so the TILE_WIDTH invocations of a workgroup (one per chromosome) read consecutive
-// addresses for the same gene, and the CPU backend vectorises across the same lanes. A population occupies
-// whole tiles; a batch is the populations' tiles one after another. Any run of whole tiles can be bound at an
-// offset, which is how a batch larger than maxStorageBufferRange is dispatched in chunks.
+// genes are gene-major, so on a GPU the invocations of a subgroup (one per chromosome) read consecutive
+// addresses for the same gene. TILE_WIDTH = 1 is chromosome-major, each chromosome's genes contiguous: the CPU
+// backend's and lavapipe's, whose breeds read random parents gene after gene. A population occupies whole tiles;
+// a batch is the populations' tiles one after another. Any run of whole tiles can be bound at an offset, which is
+// how a batch larger than maxStorageBufferRange is dispatched in chunks.
 #ifndef POPENGINE_KERNELS_LAYOUT_H
 #define POPENGINE_KERNELS_LAYOUT_H
 #include "common.h"

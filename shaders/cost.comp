@@ -1,10 +1,11 @@
 #version 450
-// Cost of every chromosome of a run of tiles (kernels/ga_ops.h): one invocation per chromosome, a workgroup per tile.
+// Cost of every chromosome of a run of tiles (kernels/ga_ops.h): one invocation per slot.
 #extension GL_GOOGLE_include_directive : require
 #include "layout.h"
 #include "ga.h"
 
-layout(local_size_x_id = 0) in;                 // tile width: chromosomes per tile
+layout(local_size_x = 64) in;
+layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint COST_KIND = 0u;
@@ -19,6 +20,7 @@ layout(push_constant) uniform Push {
     uint first_tile;            // global index of the first tile bound: names the populations
     uint tiles_per_population;
     uint chromosomes;           // per population; lanes past it are padding
+    uint tiles;                 // bound
 } push;
 
 uint target_row;
@@ -27,7 +29,7 @@ uint target_row;
 #define GA_TRANSFORMS TRANSFORMS
 #define GA_COST_KIND COST_KIND
 #define GA_POSE_SIZE TRANSFORMS
-#define GA_GENE(slot, g) genes[gene_index((slot) / gl_WorkGroupSize.x, (slot) % gl_WorkGroupSize.x, g, GENES, gl_WorkGroupSize.x)]
+#define GA_GENE(slot, g) genes[gene_index((slot) / TILE_WIDTH, (slot) % TILE_WIDTH, g, GENES, TILE_WIDTH)]
 #define GA_STORE_GENE(slot, g, value, mask)
 #define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) 0u
@@ -40,12 +42,12 @@ uint target_row;
 #include "ga_ops.h"
 
 void main() {
-    uint tile = gl_WorkGroupID.x;
-    uint lane = gl_LocalInvocationID.x;
+    uint slot = gl_GlobalInvocationID.x;
+    uint tile = slot / TILE_WIDTH;
     uint global_tile = push.first_tile + tile;
     uint population = global_tile / push.tiles_per_population;
-    uint chromosome = (global_tile % push.tiles_per_population) * gl_WorkGroupSize.x + lane;
-    if (chromosome >= push.chromosomes) return;
+    uint chromosome = (global_tile % push.tiles_per_population) * TILE_WIDTH + slot % TILE_WIDTH;
+    if (tile >= push.tiles || chromosome >= push.chromosomes) return;
     target_row = target_row_of[population] * ROW_FLOATS;
-    costs[chromosome_index(tile, lane, gl_WorkGroupSize.x)] = ga_chromosome_cost(chromosome_index(tile, lane, gl_WorkGroupSize.x));
+    costs[slot] = ga_chromosome_cost(slot);
 }

@@ -6,7 +6,8 @@
 #include "layout.h"
 #include "ga.h"
 
-layout(local_size_x_id = 0) in;                 // tile width
+layout(local_size_x = 64) in;                   // one invocation per slot
+layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint COST_KIND = 0u;
@@ -30,6 +31,7 @@ layout(push_constant) uniform Push {
     uint round;
     uint key_low;
     uint key_high;
+    uint tiles;                 // bound
 } push;
 
 uint target_row;
@@ -39,7 +41,7 @@ uint range_table;
 #define GA_TRANSFORMS TRANSFORMS
 #define GA_COST_KIND COST_KIND
 #define GA_POSE_SIZE TRANSFORMS
-#define GA_GENE(slot, g) genes[gene_index((slot) / gl_WorkGroupSize.x, (slot) % gl_WorkGroupSize.x, g, GENES, gl_WorkGroupSize.x)]
+#define GA_GENE(slot, g) genes[gene_index((slot) / TILE_WIDTH, (slot) % TILE_WIDTH, g, GENES, TILE_WIDTH)]
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) GA_GENE(slot, g) = value
 #define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) 0u
@@ -52,13 +54,12 @@ uint range_table;
 #include "ga_ops.h"
 
 void main() {
-    uint tile = gl_WorkGroupID.x;
-    uint lane = gl_LocalInvocationID.x;
+    uint slot = gl_GlobalInvocationID.x;
+    uint tile = slot / TILE_WIDTH;
     uint global_tile = push.first_tile + tile;
     uint population = global_tile / push.tiles_per_population;
-    uint chromosome = (global_tile % push.tiles_per_population) * gl_WorkGroupSize.x + lane;
-    if (chromosome >= push.chromosomes) return;
-    uint slot = chromosome_index(tile, lane, gl_WorkGroupSize.x);
+    uint chromosome = (global_tile % push.tiles_per_population) * TILE_WIDTH + slot % TILE_WIDTH;
+    if (tile >= push.tiles || chromosome >= push.chromosomes) return;
     GaUniforms u;
     range_table = settings[2u * population].z;
     u.random_stream = settings[2u * population + 1u].x;

@@ -18,6 +18,7 @@ struct CostPush {
     std::uint32_t first_tile;
     std::uint32_t tiles_per_population;
     std::uint32_t chromosomes;
+    std::uint32_t tiles;
 };
 
 struct PhiloxPush {
@@ -33,7 +34,10 @@ struct GaInitPush {
     std::uint32_t chromosomes;
     std::uint32_t round;
     std::uint32_t key_low, key_high;
+    std::uint32_t tiles;
 };
+// cost.comp's and ga_init.comp's: one invocation per slot.
+inline constexpr std::uint32_t kSlotWorkgroupSize = 64;
 
 struct GaBreedPush {
     VkDeviceAddress genes;   // the segment's

@@ -38,10 +38,12 @@ DeviceLimitsForTiles tile_limits(const vk::DeviceInfo& info) {
             std::uint32_t(capped("POPENGINE_CAP_WORKGROUPS", info.max_workgroup_count_x))};
 }
 
-// Tiles at most as wide as the device's subgroup (8 to 64 lanes): a breed reads random parents gene after gene,
-// and on lavapipe (subgroup 8) 8-wide tiles put more of a parent's genes in each cache line than 64-wide ones
-// (the breed dispatch at N = 10^5, G = 150: ~80 against ~112 ms).
+// A breed reads random parents gene after gene. On a device whose invocations are SIMD lanes of CPU cores
+// (lavapipe), chromosome-major rows (tile width 1) keep a parent in a few cache lines: the breed dispatch at
+// N = 10^5, G = 150 took ~95 ms against ~150 ms with 8-wide tiles and more with 64-wide ones (loaded machine,
+// 2026-12-16). On a GPU, tiles as wide as a subgroup let a subgroup's reads of one gene coalesce.
 std::uint32_t tile_width_for(const BatchShape& shape, const vk::DeviceInfo& info) {
+    if (info.type == VK_PHYSICAL_DEVICE_TYPE_CPU) return 1;
     return std::min(std::clamp<std::uint32_t>(info.subgroup_size, 8, 64), TileLayout::of(shape).tile_width);
 }
 
@@ -384,12 +386,12 @@ private:
         for (const TileChunk& chunk : batch.plan.chunks) {
             const shaders::GaInitPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
                                            batch.shape().chromosomes, round, std::uint32_t(batch.ga.seed),
-                                           std::uint32_t(batch.ga.seed >> 32)};
+                                           std::uint32_t(batch.ga.seed >> 32), chunk.tiles};
             const vk::BufferRange bindings[] = {batch.genes_of(chunk), batch.slots_of(batch.costs, chunk),
                                                 {&batch.target_rows}, {&batch.row_of_population},
                                                 batch.slots_of(batch.chosen, chunk), {&batch.ga_settings},
                                                 {&batch.gene_ranges}};
-            sequence->dispatch(pipeline, bindings, &push, chunk.tiles);
+            sequence->dispatch(pipeline, bindings, &push, slot_workgroups(layout, chunk));
         }
         return sequence;
     }
@@ -588,12 +590,19 @@ private:
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (const TileChunk& chunk : batch.plan.chunks) {
             const shaders::CostPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
-                                         batch.shape().chromosomes};
+                                         batch.shape().chromosomes, chunk.tiles};
             const vk::BufferRange bindings[] = {batch.genes_of(chunk), batch.slots_of(batch.costs, chunk),
                                                 {&batch.target_rows}, {&batch.row_of_population}};
-            sequence->dispatch(pipeline, bindings, &push, chunk.tiles);
+            sequence->dispatch(pipeline, bindings, &push, slot_workgroups(layout, chunk));
         }
         return sequence;
+    }
+
+    // A chunk's workgroups for the shaders that run one invocation per slot; never more than its tiles, which
+    // the plan keeps within maxComputeWorkGroupCount.
+    static std::uint32_t slot_workgroups(const TileLayout& layout, const TileChunk& chunk) {
+        const std::uint64_t slots = std::uint64_t(chunk.tiles) * layout.tile_width;
+        return std::uint32_t((slots + shaders::kSlotWorkgroupSize - 1) / shaders::kSlotWorkgroupSize);
     }
 
     vk::Context context_;
