@@ -142,7 +142,7 @@ TEST_F(Checkpoints, DamagedOrForeignCheckpointsAreRefused) {
     refused(good.substr(0, good.size() - 7), same, "is truncated or extended");
     std::string version = good;
     version[8] = 1;   // the version follows the 8-byte magic
-    refused(version, same, "has format version 1; this popengine reads version 2");
+    refused(version, same, "has format version 1; this popengine reads version 3");
     refused("not a checkpoint at all, but long enough to hold a header", same, "is not a popengine GA checkpoint");
     Config other_seed = same;
     other_seed.seed = 78;

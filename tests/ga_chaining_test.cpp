@@ -7,6 +7,8 @@
 #include <cmath>
 
 #include "errors.hpp"
+#include "backend.hpp"
+#include "ga/checkpoint.hpp"
 #include "ga/engine.hpp"
 #include "ga/ga.hpp"
 #include "motion/bundled.hpp"
@@ -47,6 +49,101 @@ std::vector<double> oracle_cluster_costs(const pe::motion::Reference& reference,
         costs.push_back(sum / t_count);
     }
     return costs;
+}
+
+// The pose each run's chromosomes reach cluster after cluster, summed in float from the start pose: the base of
+// cluster f is the start plus the increments of clusters 0 .. f - 1 of `chosen` (one chromosome per population,
+// [population][gene]); [run x F + f][transform].
+std::vector<float> chained_bases(const pe::motion::Reference& reference, const std::vector<float>& chosen) {
+    const std::uint32_t t_count = reference.transforms();
+    const std::size_t runs = chosen.size() / (std::size_t(reference.frames) * t_count);
+    std::vector<float> bases;
+    for (std::size_t run = 0; run < runs; ++run) {
+        std::vector<float> pose = reference.start;
+        for (std::uint32_t f = 0; f < reference.frames; ++f) {
+            bases.insert(bases.end(), pose.begin(), pose.end());
+            for (std::uint32_t t = 0; t < t_count; ++t) pose[t] += chosen[(run * reference.frames + f) * t_count + t];
+        }
+    }
+    return bases;
+}
+
+// Every population's lowest-cost chromosome (ties: the lower slot), [population][gene].
+std::vector<float> lowest_cost_chromosomes(const std::vector<float>& genes, const std::vector<float>& costs,
+                                           const pe::BatchShape& shape) {
+    std::vector<float> chosen;
+    for (std::uint32_t p = 0; p < shape.populations; ++p) {
+        const auto first = costs.begin() + std::ptrdiff_t(p) * shape.chromosomes;
+        const auto c = std::size_t(std::min_element(first, first + shape.chromosomes) - costs.begin());
+        chosen.insert(chosen.end(), genes.begin() + std::ptrdiff_t(c * shape.genes),
+                      genes.begin() + std::ptrdiff_t((c + 1) * shape.genes));
+    }
+    return chosen;
+}
+
+// The costs of a checkpoint's genes measured from other bases, on a batch of a backend of its own.
+std::vector<float> costs_from(pe::Backend& backend, const pe::motion::Reference& reference, const Config& config,
+                              const pe::ga::Checkpoint& checkpoint, const std::vector<float>& bases) {
+    const auto runs = std::uint32_t(config.settings.size() * config.trials);
+    pe::Targets targets = pe::ga::targets_for(reference, config.layout, config.cost, runs, 1, Chaining::learned);
+    const std::uint32_t t_count = reference.transforms();
+    for (std::size_t row = 0; row < bases.size() / t_count; ++row)
+        std::copy_n(bases.begin() + std::ptrdiff_t(row * t_count), t_count, targets.rows.begin() + std::ptrdiff_t(row * targets.row_stride()));
+    auto batch = backend.create_batch(checkpoint.shape, std::move(targets));
+    backend.write_genes(*batch, checkpoint.genes);
+    std::vector<float> costs(checkpoint.shape.chromosome_count());
+    backend.evaluate(*batch, costs);
+    return costs;
+}
+
+// The price of learned chaining: one pass a generation (at most one re-cost of the batch, as the backend counts
+// its evaluate calls) and the fixed point only where the run ends. After every generation each base is the pose
+// the run's lowest-cost chromosomes reach, their costs measured from the bases before the pass, recomputed here
+// on a batch of another backend from the checkpoint's genes; the re-sort after the pass may change a best, so
+// the bases lag the best chromosomes now and then; and the run's evaluation count is what the backend costed.
+TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
+    const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
+    auto cpu = pe::make_cpu_backend(0);
+    auto oracle_backend = pe::make_cpu_backend(0);
+    const pe::test::TemporaryFolder folder("ga_chaining_passes");
+    const Config config = chained_config(Chaining::learned);   // AC 0: every population breeds every generation
+    pe::ga::Engine engine(*cpu, reference, config);
+    const auto recosts = [&] { return cpu->op_times()[pe::Op::evaluate].calls; };
+    const auto checkpoint_now = [&] {
+        const std::string path = (folder.path() / ("g" + std::to_string(engine.generation()))).string();
+        engine.checkpoint(path);
+        return pe::ga::read_checkpoint(path);
+    };
+    const pe::ga::Checkpoint initial = checkpoint_now();
+    // Before the first pass every cluster starts from the original pose of the frame before it.
+    const pe::Targets original = pe::ga::targets_for(reference, config.layout, config.cost, 4, 1, Chaining::learned);
+    std::vector<float> before;
+    for (std::size_t row = 0; row < original.row_count(); ++row)
+        before.insert(before.end(), original.rows.begin() + std::ptrdiff_t(row * original.row_stride()),
+                      original.rows.begin() + std::ptrdiff_t(row * original.row_stride() + reference.transforms()));
+    std::vector<pe::ga::Checkpoint> after_each = {initial};
+    std::uint64_t calls = recosts();
+    EXPECT_LE(calls, 1u);
+    while (!engine.done()) {
+        engine.step();
+        EXPECT_LE(recosts() - calls, engine.done() ? reference.frames + 1u : 1u) << "generation " << engine.generation();
+        calls = recosts();
+        if (!engine.done()) after_each.push_back(checkpoint_now());
+    }
+    int lagging = 0;
+    for (const pe::ga::Checkpoint& state : after_each) {
+        const std::vector<float> costs = costs_from(*oracle_backend, reference, config, state, before);
+        EXPECT_EQ(state.bases, chained_bases(reference, lowest_cost_chromosomes(state.genes, costs, state.shape)))
+            << "generation " << state.generation;
+        const std::vector<float> now = costs_from(*oracle_backend, reference, config, state, state.bases);
+        if (state.bases != chained_bases(reference, lowest_cost_chromosomes(state.genes, now, state.shape))) ++lagging;
+        before = state.bases;
+    }
+    EXPECT_GT(lagging, 0) << "one pass a generation should leave some bases a generation behind";
+    const pe::BatchShape& shape = initial.shape;
+    const std::uint64_t initial_candidates = std::uint64_t(config.oversample + 1) * shape.chromosome_count();
+    const std::uint64_t children = std::uint64_t(config.max_generations) * shape.populations * config.children();
+    EXPECT_EQ(engine.result().evaluations, initial_candidates + children + calls * shape.chromosome_count());
 }
 
 // Every cluster's reported best cost is its best chromosome's cost from the chained bases, and so the trial's
@@ -129,8 +226,9 @@ TEST(GaChaining, CpuAndVulkanAgreeBitForBit) {
     expect_bitwise_equal(pe::ga::run(*cpu, reference, config), pe::ga::run(*vulkan, reference, config));
 }
 
-// A resumed engine rebuilds the bases from the checkpoint's best chromosomes and ends where the uninterrupted one
-// ends; a checkpoint of the other chaining is refused.
+// A resumed engine puts the checkpoint's bases back and ends where the uninterrupted one ends; here the bases are
+// a generation behind the checkpoint's best chromosomes, so rebuilding them from those would end elsewhere. A
+// checkpoint of the other chaining is refused.
 TEST(GaChaining, ResumesAndRefusesTheOtherChaining) {
     const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
     auto cpu = pe::make_cpu_backend(0);
@@ -142,6 +240,10 @@ TEST(GaChaining, ResumesAndRefusesTheOtherChaining) {
         whole.step();
         if (whole.generation() == 3) whole.checkpoint(path);
     }
+    const pe::ga::Checkpoint state = pe::ga::read_checkpoint(path);
+    auto oracle_backend = pe::make_cpu_backend(0);
+    const std::vector<float> costs = costs_from(*oracle_backend, reference, config, state, state.bases);
+    EXPECT_NE(state.bases, chained_bases(reference, lowest_cost_chromosomes(state.genes, costs, state.shape)));
     config.resume_from = path;
     pe::ga::Engine resumed(*cpu, reference, config);
     while (!resumed.done()) resumed.step();

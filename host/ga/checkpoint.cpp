@@ -31,6 +31,7 @@ std::string payload_of(const Checkpoint& checkpoint) {
     out.put(std::uint64_t(checkpoint.motion_error_curves.size()));
     for (const std::vector<float>& curve : checkpoint.motion_error_curves) out.put_vector(curve);
     out.put_vector(checkpoint.genes);
+    out.put_vector(checkpoint.bases);
     return out.bytes();
 }
 
@@ -67,6 +68,7 @@ Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size
     checkpoint.motion_error_curves.resize(trials);
     for (std::vector<float>& curve : checkpoint.motion_error_curves) curve = in.get_vector<float>();
     checkpoint.genes = in.get_vector<float>();
+    checkpoint.bases = in.get_vector<float>();
     if (checkpoint.genes.size() != checkpoint.shape.chromosome_count() * checkpoint.shape.genes || !in.at_end()) {
         in.malformed();
     }

@@ -19,7 +19,9 @@ namespace pe::ga {
 
 // 2: per-transformation gene ranges, distinct crossover cuts and the chaining changed how a run goes on, so a
 // version 1 checkpoint would resume into another run than the one that wrote it.
-inline constexpr std::uint32_t kCheckpointVersion = 2;
+// 3: learned chaining moves the bases once a generation, so they no longer follow from the best chromosomes and
+// are stored.
+inline constexpr std::uint32_t kCheckpointVersion = 3;
 
 // A population's host-side state: its costs and whether it still evolves.
 struct PopulationState {
@@ -44,6 +46,8 @@ struct Checkpoint {
     std::uint64_t bytes_to_backend = 0;
     std::uint64_t bytes_from_backend = 0;
     std::vector<float> genes;           // [population][chromosome][gene], as Backend::read_genes gives them
+    // Learned chaining: every cluster's base, [run x clusters + cluster][transform]; empty otherwise.
+    std::vector<float> bases;
 };
 
 // A hash of everything that decides a run's course: every Config field but max_generations and the checkpoint

@@ -181,7 +181,7 @@ std::vector<std::uint32_t> choose_initial_candidates(Backend& backend, Batch& ba
 
 // Refuses a checkpoint this run cannot continue, before anything is allocated.
 void check_resumable(const Checkpoint& checkpoint, const Config& config, std::uint64_t expected_fingerprint,
-                     const BatchShape& shape, std::uint32_t runs) {
+                     const BatchShape& shape, std::uint32_t runs, std::size_t base_values) {
     if (checkpoint.fingerprint != expected_fingerprint) {
         throw InputError("ga: the checkpoint " + config.resume_from +
                          " comes from another configuration or reference motion: only --mi may differ from the run "
@@ -191,6 +191,10 @@ void check_resumable(const Checkpoint& checkpoint, const Config& config, std::ui
         checkpoint.shape.genes != shape.genes || checkpoint.motion_error_curves.size() != runs) {
         throw InputError("ga: the checkpoint " + config.resume_from + " holds a batch of " +
                          checkpoint.shape.to_string() + ", this run needs " + shape.to_string());
+    }
+    if (checkpoint.bases.size() != base_values) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " holds " + std::to_string(checkpoint.bases.size()) +
+                         " cluster base values, this run needs " + std::to_string(base_values));
     }
     if (checkpoint.generation > config.max_generations) {
         throw InputError("ga: the checkpoint " + config.resume_from + " is at generation " +
@@ -280,7 +284,8 @@ Engine::Engine(Backend& backend, const Config& config, Definition definition)
     Checkpoint resumed;
     if (!config_.resume_from.empty()) {
         resumed = read_checkpoint(config_.resume_from);
-        check_resumable(resumed, config_, fingerprint_, shape, runs_);
+        // Learned chaining stores one base (T = G values) per cluster of every run.
+        check_resumable(resumed, config_, fingerprint_, shape, runs_, chains_learned_ ? std::size_t(runs_) * clusters_ * shape.genes : 0);
     }
     batch_ = backend_.create_batch(shape, std::move(definition.targets));
     set_parameters(definition.gene_ranges);
@@ -325,8 +330,9 @@ void Engine::start() {
         states_[p].order.resize(n);
         rank(states_[p], pool);
     });
-    chain();
+    chain(1);
     for (PopulationState& state : states_) record_best(state, config_, 0);
+    settle();
     follow_motion();
 }
 
@@ -339,9 +345,8 @@ void Engine::resume(Checkpoint checkpoint) {
     totals_.bytes_to_backend = checkpoint.bytes_to_backend;
     totals_.bytes_from_backend = checkpoint.bytes_from_backend;
     generation_ = checkpoint.generation;
-    // The checkpoint was written after chain() settled: the bases follow from its best chromosomes, and its costs
-    // were measured against them.
-    if (chains_learned_) move_bases();
+    // Its costs were measured against its bases, which may lag its best chromosomes by a generation (chain()).
+    if (chains_learned_) restore_bases(checkpoint.bases);
 }
 
 std::uint32_t Engine::running() const {
@@ -366,10 +371,10 @@ void Engine::step() {
     breed(running);
     const bool migrating = config_.islands.neighbours() > 0 && config_.islands.islands > 1;
     if (migrating && generation_ % config_.islands.period == 0) migrate();
-    std::vector<bool> changed = chain();
+    std::vector<bool> changed = chain(1);
     for (std::uint32_t p : running) changed[p] = true;
-    for (std::uint32_t p = 0; p < states_.size(); ++p)
-        if (changed[p]) record_best(states_[p], config_, generation_);
+    record_best_of(changed);
+    settle();
     follow_motion();
     if (checkpoint_due()) checkpoint(config_.checkpoint_path);
 }
@@ -504,18 +509,26 @@ void Engine::receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::A
     totals_.migrants_received += landing.size();
 }
 
-// Learned chaining, after the initial population and each generation: moves the bases, re-costs the whole
-// batch on the backend and re-ranks the populations whose base moved, until no base moves. Cluster 0's base (the
-// start pose) never moves, so once pass k is done the bases through cluster k are final: at most clusters + 1
-// passes. Each pass moves best chromosomes (problems x G floats) and every cost (P x N floats) to the host and the
-// moved rows (T + G floats and an index each) to the backend. Returns the populations that were re-costed.
-std::vector<bool> Engine::chain() {
+// The populations marked in `changed` record their best cost of this generation and are judged against AC.
+void Engine::record_best_of(const std::vector<bool>& changed) {
+    for (std::uint32_t p = 0; p < states_.size(); ++p)
+        if (changed[p]) record_best(states_[p], config_, generation_);
+}
+
+// Learned chaining (engine.hpp's chain()): moves the bases to the chained best pose, re-costs the whole batch on
+// the backend and re-ranks the populations whose base moved, `passes` times at most or until no base moves.
+// One pass a generation, not the fixed point: each pass re-costs all P x N chromosomes (the backend has no
+// narrower evaluate), and a fixed point every generation took ~11 passes on the main job, ~9 times the budget
+// for a motion error about 5% lower. Each pass moves best chromosomes (problems x G floats) and every cost
+// (P x N floats) to the host and the moved rows (T + G floats and an index each) to the backend. Returns the
+// populations that were re-costed.
+std::vector<bool> Engine::chain(std::uint32_t passes) {
     std::vector<bool> recosted(states_.size(), false);
     if (!chains_learned_) return recosted;
     const std::uint32_t n = config_.population;
     const Targets& targets = batch_->targets();
     std::vector<float> costs(batch_->shape().chromosome_count());
-    for (std::uint32_t pass = 0; pass <= clusters_; ++pass) {
+    for (std::uint32_t pass = 0; pass < passes; ++pass) {
         const std::vector<std::uint32_t> moved = move_bases();
         totals_.bytes_from_backend += std::uint64_t(runs_) * clusters_ * batch_->shape().genes * 4;
         if (moved.empty()) break;
@@ -536,6 +549,13 @@ std::vector<bool> Engine::chain() {
         for (std::uint32_t p : affected) recosted[p] = true;
     }
     return recosted;
+}
+
+// Where the run would end (MI reached, or every population stopped), learned chaining first takes the bases to
+// their fixed point (clusters + 1 passes suffice) and judges the populations they moved again, so that a run ends
+// against the final bases (a trial's cost is then its motion error) and a cluster above AC against them breeds on.
+void Engine::settle() {
+    if (done()) record_best_of(chain(clusters_ + 1));
 }
 
 // Sets every run's cluster bases (row run x clusters + k) to the start pose plus the best increments of its
@@ -565,6 +585,32 @@ std::vector<std::uint32_t> Engine::move_bases() {
     return moved;
 }
 
+// Learned chaining: every cluster's base, [row][transform], as the backend's targets hold it.
+std::vector<float> Engine::bases() const {
+    const Targets& targets = batch_->targets();
+    std::vector<float> bases;
+    for (std::uint64_t row = 0; row < targets.row_count(); ++row) {
+        const auto first = targets.rows.begin() + std::ptrdiff_t(row * targets.row_stride());
+        bases.insert(bases.end(), first, first + targets.transforms);
+    }
+    return bases;
+}
+
+// Puts a checkpoint's bases back, every row's originals kept.
+void Engine::restore_bases(const std::vector<float>& bases) {
+    const Targets& targets = batch_->targets();
+    const std::uint32_t t_count = targets.transforms;
+    std::vector<std::uint32_t> rows;
+    std::vector<float> values;
+    for (std::uint32_t row = 0; row < targets.row_count(); ++row) {
+        const float* current = targets.rows.data() + std::size_t(row) * targets.row_stride();
+        rows.push_back(row);
+        values.insert(values.end(), bases.begin() + std::ptrdiff_t(row) * t_count, bases.begin() + std::ptrdiff_t(row + 1) * t_count);
+        values.insert(values.end(), current + t_count, current + targets.row_stride());
+    }
+    backend_.set_target_rows(*batch_, rows, values);
+}
+
 void Engine::follow_motion() {
     if (!config_.follow_motion_error) return;
     const LearntMotions learnt = learnt_motions(*reference_, best_chromosomes(backend_, *batch_, states_, islands_),
@@ -580,7 +626,7 @@ bool Engine::checkpoint_due() const {
 void Engine::checkpoint(const std::string& path) const {
     const Checkpoint state{fingerprint_, generation_, batch_->shape(), states_, motion_error_curves_,
                            totals_.evaluations, totals_.bytes_to_backend, totals_.bytes_from_backend,
-                           backend_.read_genes(*batch_)};
+                           backend_.read_genes(*batch_), chains_learned_ ? bases() : std::vector<float>{}};
     write_checkpoint(path, state);
 }
 
