@@ -1,8 +1,5 @@
 #include "checkpoint_file.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <bit>
 #include <cerrno>
 #include <filesystem>
@@ -26,20 +23,6 @@ namespace {
 static_assert(std::endian::native == std::endian::little);
 
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
-
-[[noreturn]] void cannot_write(const std::string& path, const Format& format, const std::string& why) {
-    throw InputError(std::string(format.command) + ": cannot write the checkpoint " + path + ": " + why);
-}
-
-void write_all(int fd, const char* data, std::size_t bytes, const std::string& path, const Format& format) {
-    while (bytes > 0) {
-        const ssize_t written = ::write(fd, data, bytes);
-        if (written < 0 && errno == EINTR) continue;
-        if (written <= 0) cannot_write(path, format, std::strerror(errno));
-        data += written;
-        bytes -= std::size_t(written);
-    }
-}
 
 }  // namespace
 
@@ -65,31 +48,11 @@ void write_file(const std::string& path, const Format& format, const std::string
     header.put(std::uint64_t(payload.size()));
     header.put(fnv1a64(payload.data(), payload.size()));
 
-    // The process id keeps two processes writing the same checkpoint from sharing a temporary file.
-    const std::string temporary = path + ".tmp" + std::to_string(::getpid());
-    const std::lock_guard temporaries(temporary_files_mutex());
-    const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) cannot_write(path, format, std::strerror(errno));
+    const std::string_view pieces[] = {header.bytes(), payload};
     try {
-        write_all(fd, header.bytes().data(), header.bytes().size(), path, format);
-        write_all(fd, payload.data(), payload.size(), path, format);
-        if (::fsync(fd) != 0) cannot_write(path, format, std::strerror(errno));
-    } catch (...) {
-        ::close(fd);
-        ::unlink(temporary.c_str());
-        throw;
-    }
-    if (::close(fd) != 0 || ::rename(temporary.c_str(), path.c_str()) != 0) {
-        const std::string why = std::strerror(errno);
-        ::unlink(temporary.c_str());
-        cannot_write(path, format, why);
-    }
-    // The rename is durable once the folder's entry is on disk too.
-    const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
-    const int folder_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (folder_fd >= 0) {
-        ::fsync(folder_fd);
-        ::close(folder_fd);
+        write_file_atomically(path, pieces, Durability::synced);
+    } catch (const InputError& error) {
+        throw InputError(std::string(format.command) + ": " + error.what());
     }
 }
 

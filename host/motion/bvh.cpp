@@ -1,7 +1,5 @@
 #include "motion/bvh.hpp"
 
-#include <unistd.h>
-
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -11,6 +9,7 @@
 #include <optional>
 #include <ostream>
 #include <set>
+#include <sstream>
 #include <system_error>
 
 #include "errors.hpp"
@@ -456,33 +455,10 @@ void write_bvh_file(const std::string& path, const Clip& clip) {
 }
 
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
-    // The process id keeps two processes writing the same result from sharing a temporary file.
-    const std::string temporary = path + ".tmp" + std::to_string(::getpid());
-    const std::lock_guard temporaries(temporary_files_mutex());
-    const auto discard = [&] {
-        std::error_code ignored;
-        std::filesystem::remove(temporary, ignored);
-    };
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError("cannot write " + path + ": its folder does not exist or is not writable");
-    try {
-        write(out);
-    } catch (...) {
-        out.close();
-        discard();
-        throw;
-    }
-    out.close();
-    if (out.fail()) {
-        discard();
-        throw InputError("cannot write " + path + ": writing failed (disk full?)");
-    }
-    std::error_code error;
-    std::filesystem::rename(temporary, path, error);
-    if (error) {
-        discard();
-        throw InputError("cannot write " + path + ": " + error.message());
-    }
+    std::ostringstream text;
+    write(text);
+    const std::string_view pieces[] = {text.view()};
+    pe::write_file_atomically(path, pieces, Durability::unsynced);
 }
 
 }  // namespace pe::motion

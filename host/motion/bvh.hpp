@@ -83,7 +83,8 @@ void write_bvh(std::ostream& out, const Clip& clip);
 // half-written file behind. An unwritable folder is an InputError naming the path.
 void write_bvh_file(const std::string& path, const Clip& clip);
 
-// Shared by the motion file formats. The temporary-name-then-rename write:
+// Shared by the motion file formats and the CLI's result files: the text `write` makes, written through a
+// temporary file renamed over `path` (pe::write_file_atomically); nothing is created when `write` throws.
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 // A whole word as a finite float (a leading '+' allowed), or nothing; locale-independent.
 std::optional<float> parse_float(std::string_view word);
