@@ -80,13 +80,21 @@ private:
         }
     }
 
+    // Each learner learns in a worker's own table and path, copied from and back to the session's blocks once
+    // per call: learning in place in the session's blocks measured 2x slower (GCC 12 spills the greedy scan's
+    // loop state to the stack there), and 4 KB a learner is nothing beside its 40 episodes an iteration.
     double learn_iterations(std::uint32_t first, std::uint32_t end) override {
-        const std::uint32_t transforms = problem_.transforms, characters = schedule_.characters;
+        const std::uint32_t transforms = problem_.transforms, characters = schedule_.characters, frames = problem_.frames;
         const auto start = std::chrono::steady_clock::now();
         threads_.parallel_for(learners_, [&](std::uint64_t begin, std::uint64_t end_id) {
+            std::vector<float> q(slots_);
+            std::vector<std::uint32_t> path(frames);
             for (std::uint64_t id = begin; id < end_id; ++id) {
                 const std::uint32_t character = std::uint32_t(id / transforms), transform = std::uint32_t(id % transforms);
-                const kernel::QlLearner view = learner(id);
+                kernel::QlLearner view = learner(id);
+                std::copy_n(view.q, std::size_t(frames) * view.actions, q.begin());
+                view.q = q.data();
+                view.path = path.data();
                 for (std::uint32_t i = first; i < end; ++i) {
                     const float epsilon = kernel::ql_epsilon(i, schedule_.iterations, schedule_.epsilon_first,
                                                              schedule_.epsilon_last);
@@ -97,6 +105,8 @@ private:
                     const std::size_t row = std::size_t(i - schedule_.first_iteration) * transforms + transform;
                     errors_[row * characters + character] = kernel::ql_greedy_rollout(view);
                 }
+                std::copy_n(q.begin(), std::size_t(frames) * view.actions, tables_.begin() + std::ptrdiff_t(id * slots_));
+                std::copy(path.begin(), path.end(), paths_.begin() + std::ptrdiff_t(id * frames));
             }
         });
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

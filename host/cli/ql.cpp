@@ -158,7 +158,7 @@ int run_ql(int argc, char** argv) {
     else std::cout << "nothing left to learn after the checkpoint\n";
     // The tables stay in the backend for the run (QlSession): only the problem, the results and checkpoints cross.
     std::cout << "host <-> backend: " << result.traffic.uploaded_bytes << " bytes up, " << result.traffic.downloaded_bytes
-              << " bytes down, Q tables read " << result.traffic.q_table_reads << " times\n";
+              << " bytes down (Q table reads: " << result.traffic.q_table_reads << ")\n";
     std::cout << std::setprecision(3) << "error (mean |learned - original|): iteration 1 " << result.error_mean.front()
               << ", iteration " << config.iterations << " mean " << result.error_mean.back() << " min "
               << result.error_min.back() << " max " << result.error_max.back() << "; best character "
