@@ -216,27 +216,23 @@ std::vector<Case> conformance_cases() {
         cases.push_back({"evaluate_mae_" + shape, Op::evaluate, s.shape, s.transforms});
         cases.push_back({"evaluate_rmse_" + shape, Op::evaluate, s.shape, s.transforms, CostKind::root_mean_square});
     }
-    const BatchShape many{9, 40, 24};
-    for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
-        const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
-        cases.push_back({std::string(names[int(op)]) + "_chunk_P9_N40_G24", op, many, 6});
-    }
-    for (const auto& m : matings) {
-        cases.push_back({"breed_" + std::string(m.name) + "_chunk_P9_N40_G24", Op::breed, many, 6, CostKind::mean_absolute,
-                         m.mating, m.blend_rate});
-    }
-    const BatchShape split{3, 40, 24};
-    for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
-        const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
-        cases.push_back({std::string(names[int(op)]) + "_split_P3_N40_G24", op, split, 6});
-    }
-    for (const auto& m : matings) {
-        cases.push_back({"breed_" + std::string(m.name) + "_split_P3_N40_G24", Op::breed, split, 6, CostKind::mean_absolute,
-                         m.mating, m.blend_rate});
-    }
-    for (Case& c : cases) {
-        if (c.name.find("chunk") != std::string::npos) c.binding_populations = 2;
-        if (c.name.find("split") != std::string::npos) c.binding_populations = 0.5;
+    // Under the chunk seam: two populations to a binding ("chunk"), or half of one ("split").
+    const struct {
+        const char* name;
+        BatchShape shape;
+        double binding_populations;
+    } seams[] = {{"_chunk_P9_N40_G24", {9, 40, 24}, 2}, {"_split_P3_N40_G24", {3, 40, 24}, 0.5}};
+    for (const auto& seam : seams) {
+        const std::size_t first = cases.size();
+        for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
+            const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
+            cases.push_back({names[int(op)] + std::string(seam.name), op, seam.shape, 6});
+        }
+        for (const auto& m : matings) {
+            cases.push_back({"breed_" + std::string(m.name) + seam.name, Op::breed, seam.shape, 6,
+                             CostKind::mean_absolute, m.mating, m.blend_rate});
+        }
+        for (std::size_t i = first; i < cases.size(); ++i) cases[i].binding_populations = seam.binding_populations;
     }
     return cases;
 }
