@@ -1,9 +1,11 @@
 // The main job and the ga command as a user runs them: files written, errors named, nothing half-written.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <sstream>
 
@@ -287,6 +289,37 @@ TEST(CliLearn, TheLearnedClipsLoopOnAGeneratedSkeleton) {
     const fs::path out = folder.path() / "results";
     ASSERT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --bvh " + bvh.string() + " --out " + out.string()).exit_code, 0);
     expect_loops(bvh, out);
+}
+
+// The done-when for the written clips, with the main job's own settings (25 runs, the paper's N, MI, AC,
+// learned chaining): each controller's written best run, its loop closed, keeps the pelvis height
+// (Hips.Yposition) within half the reference's range of it on average, measured on reference_vs_learned.csv.
+TEST(CliLearn, TheWrittenClipsKeepTheHipHeightWithinHalfItsRange) {
+    pe::test::TemporaryFolder folder("learn_hip_height");
+    const fs::path out = folder.path() / "results";
+    const pe::test::CommandResult run = pe::test::run_cli("learn --backend cpu --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    std::ifstream rows(out / "reference_vs_learned.csv");
+    std::vector<double> reference, ga, ql;
+    for (std::string line; std::getline(rows, line);) {
+        std::vector<std::string> cells;
+        std::stringstream fields(line);
+        for (std::string field; std::getline(fields, field, ',');) cells.push_back(field);
+        if (cells.size() == 5 && cells[1] == "Hips.Yposition") {
+            reference.push_back(std::stod(cells[2]));
+            ga.push_back(std::stod(cells[3]));
+            ql.push_back(std::stod(cells[4]));
+        }
+    }
+    ASSERT_EQ(reference.size(), 25u);
+    const double range = *std::max_element(reference.begin(), reference.end()) - *std::min_element(reference.begin(), reference.end());
+    for (const auto& [name, learned] : {std::pair{"GA", &ga}, std::pair{"QL", &ql}}) {
+        double error = 0;
+        for (std::size_t f = 0; f < reference.size(); ++f) error += std::abs((*learned)[f] - reference[f]);
+        error /= double(reference.size()) * range;
+        std::cout << name << " written clip: hip height error / range " << error << "\n";
+        EXPECT_LT(error, 0.5) << name;
+    }
 }
 
 }  // namespace

@@ -25,11 +25,12 @@ TEST(LoopClosure, CarriesTheForwardTravelAndLoopsTheRotationBack) {
 TEST(LoopClosure, SpreadsTheResidualSoTheSeamStepsAsRecorded) {
     const pe::motion::LoopTarget target = pe::motion::loop_target(cycle(), {5.0f, -5.0f});
     const Reference learned{cycle().channels, cycle().start, 5, {0, 0, 1.5f, 12, 2.5f, 18, 3, 14, 3.2f, 8}};
-    // Forward: seam 0 + 5 - 3.2 = 1.8 against 1, residual 0.8, frame f + 0.2 f. Rotation: seam 0 - 8 = -8
-    // against -5, residual -3, frame f - 0.75 f.
+    // Forward: seam 0 + 5 - 3.2 = 1.8 against 1, residual 0.8, frame f + 0.8 (f / 4 - 1/2) = + 0.2 f - 0.4.
+    // Rotation: seam 0 - 8 = -8 against -5, residual -3, frame f - 0.75 f + 1.5. The shifts sum to 0 over the
+    // frames: the first and last frames move by half the residual each, the middle one not at all.
     EXPECT_NEAR(pe::motion::closing_steps(learned, target)[0], 1.8f, 1e-6f);
     const Reference closed = pe::motion::close_loop(learned, target);
-    const std::vector<float> expected = {0, 0, 1.7f, 11.25f, 2.9f, 16.5f, 3.6f, 11.75f, 4.0f, 5.0f};
+    const std::vector<float> expected = {-0.4f, 1.5f, 1.3f, 12.75f, 2.5f, 18, 3.2f, 13.25f, 3.6f, 6.5f};
     for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(closed.values[i], expected[i], 1e-5f) << i;
     EXPECT_EQ(closed.start, learned.start);
     const std::vector<float> seam = pe::motion::closing_steps(closed, target);

@@ -375,7 +375,8 @@ int run_learn(int argc, char** argv) {
     summary["ql"].update({{"iterations", ql_config.iterations}, {"steps", ql_config.steps}, {"q_updates", ql_result.q_updates}});
     summary["loop_closure"] = {
         {"method", "final correction: each channel's closing step (frame 0 + carried displacement - frame F-1) made "
-                   "the recorded one (sample F - frame F-1) by shifting frame f by residual x f / (F-1)"},
+                   "the recorded one (sample F - frame F-1) by shifting frame f by residual x (f / (F-1) - 1/2), which "
+                   "averages zero over the frames"},
         {"end_pose", loaded.clip.joints.empty() ? "continued from the reference's last step" : "sample F of the clip"},
         {"carried", loop.carried},
         {"displacement", exact_floats(loop.displacement)},

@@ -55,14 +55,14 @@ Reference close_loop(const Reference& learned, const LoopTarget& target) {
         throw InputError("loop closure: the learned motion has " + std::to_string(learned.transforms()) +
                          " channels, the target " + std::to_string(target.end_pose.size()));
     Reference closed = learned;
-    if (learned.frames < 2) return closed;   // one frame: the seam is the start pose's step, which no shift changes
+    if (learned.frames < 2) return closed;   // one frame: its closing step is the displacement, which no shift changes
     const std::vector<float> steps = closing_steps(learned, target);
     const double spans = double(learned.frames - 1);
     for (std::uint32_t t = 0; t < learned.transforms(); ++t) {
         const double residual = double(steps[t]) - target.recorded_step[t];
-        for (std::uint32_t f = 1; f < learned.frames; ++f)
+        for (std::uint32_t f = 0; f < learned.frames; ++f)
             closed.values[std::size_t(f) * learned.transforms() + t] =
-                float(learned.value(f, t) + residual * (double(f) / spans));
+                float(learned.value(f, t) + residual * (double(f) / spans - 0.5));
     }
     return closed;
 }

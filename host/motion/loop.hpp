@@ -4,8 +4,14 @@
 // How: a final correction on the host, the same for both controllers. The controllers learn frames 0..F-1 from the
 // start pose and nothing in their costs ties frame F-1 to frame 0, so a learned clip's closing step can be several
 // normal steps (the bundled walk: 10-21 degrees). Each channel's residual (its closing step minus the recorded one)
-// is spread linearly over frames 1..F-1, frame f moved by residual x f / (F-1): frame 0 and the start pose keep
-// their values, every frame step changes by residual / (F-1), and the closing step becomes the recorded one exactly.
+// is spread linearly over the clip, frame f moved by residual x (f / (F-1) - 1/2): every frame step changes by
+// residual / (F-1), the closing step becomes the recorded one exactly, and the shifts average zero over the
+// frames, so no frame moves by more than half the residual and the clip's mean pose stays the learned one (the
+// start pose, which no playback shows, keeps its value). Why centred, not with frame 0 kept: the residual is
+// mostly the recorded walk's own (the bundled cycle's pelvis is 0.57 units, 0.62 of its range, higher at the next
+// heel strike than at this one) and the endpoints' learning error, not a drift from frame 0, so keeping frame 0
+// put all of it on the last frames: that alone made the pelvis height of a clip that followed the reference
+// exactly off by 0.31 of its range on average (centred: 0.16).
 // Why not a closure term in the GA's cost or QL's reward: the clustered GA costs each frame alone and QL's reward
 // is per frame, so such a term would change both kernels and (for QL) make the frame no longer a Markov state, and
 // it would still only pull the end towards the start, not close it. A cyclic reference (frame F = frame 0) changes
