@@ -143,6 +143,23 @@ void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_
     }
 }
 
+void check_populations(const Batch& batch, std::span<const std::uint32_t> populations, std::span<const float> costs) {
+    for (std::size_t i = 0; i < populations.size(); ++i) {
+        if (populations[i] >= batch.shape().populations) {
+            throw InputError("population " + std::to_string(populations[i]) + " lies outside the batch " +
+                             batch.shape().to_string());
+        }
+        if (i > 0 && populations[i] <= populations[i - 1]) {
+            throw InputError("populations to evaluate must ascend, each once: " + std::to_string(populations[i]) +
+                             " follows " + std::to_string(populations[i - 1]));
+        }
+    }
+    if (costs.size() != populations.size() * std::uint64_t(batch.shape().chromosomes)) {
+        throw InputError("costs: " + std::to_string(costs.size()) + " values for " + std::to_string(populations.size()) +
+                         " populations of " + std::to_string(batch.shape().chromosomes));
+    }
+}
+
 namespace {
 
 // Two writes to one slot would race on a device: each destination may be written once.

@@ -155,6 +155,10 @@ public:
     virtual std::vector<float> read_genes(const Batch& batch) = 0;
     // The cost of every chromosome, [population][chromosome].
     virtual void evaluate(Batch& batch, std::span<float> costs) = 0;
+    // The cost of every chromosome of the named populations (ascending, distinct), [i][chromosome]: the re-cost
+    // of the populations whose targets row moved (learned chaining), where evaluate() would cost them all.
+    virtual void evaluate_populations(Batch& batch, std::span<const std::uint32_t> populations,
+                                      std::span<float> costs) = 0;
     // Replaces the named targets rows with values [i][row float], the host's and the backend's copy (the GA's
     // learned chaining moves cluster base poses between generations); genes and costs are left as they are, so a
     // caller re-costs with evaluate().
@@ -197,6 +201,7 @@ public:
 void check_ga_parameters(const Batch& batch, const GaParameters& parameters);
 void check_children(const Batch& batch, std::span<const ChildRecord> children, std::span<const float> child_costs);
 void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_t chromosome);
+void check_populations(const Batch& batch, std::span<const std::uint32_t> populations, std::span<const float> costs);
 void check_migrations(const Batch& batch, std::span<const Migration> migrations);
 void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
                                std::span<const float> genes, std::span<const float> costs);

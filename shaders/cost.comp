@@ -1,5 +1,5 @@
 #version 450
-// Cost of every chromosome of a run of tiles (kernels/ga_ops.h): one invocation per slot.
+// Cost of every chromosome of a run of the bound tiles (kernels/ga_ops.h): one invocation per slot.
 #extension GL_GOOGLE_include_directive : require
 #include "layout.h"
 #include "ga.h"
@@ -20,7 +20,8 @@ layout(push_constant) uniform Push {
     uint first_tile;            // global index of the first tile bound: names the populations
     uint tiles_per_population;
     uint chromosomes;           // per population; lanes past it are padding
-    uint tiles;                 // bound
+    uint begin_tile;            // the bound tiles costed, [begin_tile, end_tile)
+    uint end_tile;
 } push;
 
 uint target_row;
@@ -42,12 +43,12 @@ uint target_row;
 #include "ga_ops.h"
 
 void main() {
-    uint slot = gl_GlobalInvocationID.x;
+    uint slot = push.begin_tile * TILE_WIDTH + gl_GlobalInvocationID.x;
     uint tile = slot / TILE_WIDTH;
     uint global_tile = push.first_tile + tile;
     uint population = global_tile / push.tiles_per_population;
     uint chromosome = (global_tile % push.tiles_per_population) * TILE_WIDTH + slot % TILE_WIDTH;
-    if (tile >= push.tiles || chromosome >= push.chromosomes) return;
+    if (tile >= push.end_tile || chromosome >= push.chromosomes) return;
     target_row = target_row_of[population] * ROW_FLOATS;
     costs[slot] = ga_chromosome_cost(slot);
 }

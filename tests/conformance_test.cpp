@@ -17,6 +17,7 @@
 
 #include "backend.hpp"
 #include "backend_ql.hpp"
+#include "errors.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -26,7 +27,7 @@ using pe::CostKind;
 
 constexpr float kRelativeBound = 1e-5f;
 
-enum class Op { evaluate, init_score, init_write, breed, migrate };
+enum class Op { evaluate, init_score, init_write, breed, migrate, evaluate_some };
 
 struct Case {
     std::string name;
@@ -104,6 +105,15 @@ Outcome run_case(pe::Backend& backend, const Case& c) {
     std::vector<float> costs(shape.chromosome_count());
     switch (c.op) {
         case Op::evaluate: break;
+        case Op::evaluate_some: {
+            // Every other population and the last: runs of one, and of two where the last follows.
+            std::vector<std::uint32_t> some;
+            for (std::uint32_t p = 0; p < shape.populations; ++p)
+                if (p % 2 == 0 || p + 1 == shape.populations) some.push_back(p);
+            outcome.costs.resize(some.size() * shape.chromosomes);
+            backend.evaluate_populations(*batch, some, outcome.costs);
+            break;
+        }
         case Op::init_score: backend.score_initial_candidates(*batch, 1, costs); outcome.costs = costs; break;
         case Op::init_write: {
             std::vector<std::uint32_t> chosen(shape.chromosome_count());
@@ -189,6 +199,7 @@ std::vector<Case> conformance_cases() {
         cases.push_back({"init_score_" + shape, Op::init_score, s.shape, s.transforms});
         cases.push_back({"init_write_" + shape, Op::init_write, s.shape, s.transforms, CostKind::root_mean_square});
         cases.push_back({"migrate_" + shape, Op::migrate, s.shape, s.transforms});
+        cases.push_back({"evaluate_some_" + shape, Op::evaluate_some, s.shape, s.transforms});
         for (const auto& m : matings) {
             cases.push_back({"breed_" + std::string(m.name) + "_" + shape, Op::breed, s.shape, s.transforms,
                              CostKind::mean_absolute, m.mating, m.blend_rate});
@@ -224,8 +235,8 @@ std::vector<Case> conformance_cases() {
     } seams[] = {{"_chunk_P9_N40_G24", {9, 40, 24}, 2}, {"_split_P3_N40_G24", {3, 40, 24}, 0.5}};
     for (const auto& seam : seams) {
         const std::size_t first = cases.size();
-        for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate}) {
-            const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate"};
+        for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate, Op::evaluate_some}) {
+            const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate", "evaluate_some"};
             cases.push_back({names[int(op)] + std::string(seam.name), op, seam.shape, 6});
         }
         for (const auto& m : matings) {
@@ -276,6 +287,33 @@ std::vector<Case> staging_cases() {
     }
     return cases;
 }
+
+// On one backend, the named populations' costs are those rows of evaluate()'s, and a bad list names its fault.
+class EvaluatePopulations : public testing::TestWithParam<std::string> {};
+
+TEST_P(EvaluatePopulations, AreTheNamedRowsOfEvaluate) {
+    auto backend = GetParam() == "cpu" ? pe::make_cpu_backend(0) : pe::make_vulkan_backend(std::nullopt);
+    const BatchShape shape{6, 37, 24};
+    auto batch = backend->create_batch(shape, pe::test::random_targets(shape.populations, shape.genes, 6, 3, 11));
+    backend->write_genes(*batch, pe::test::random_genes(shape, 17, 4.0f));
+    std::vector<float> all(shape.chromosome_count());
+    backend->evaluate(*batch, all);
+    const std::vector<std::uint32_t> named = {1, 2, 5};
+    std::vector<float> some(named.size() * shape.chromosomes);
+    backend->evaluate_populations(*batch, named, some);
+    for (std::size_t i = 0; i < named.size(); ++i) {
+        for (std::uint32_t c = 0; c < shape.chromosomes; ++c) {
+            ASSERT_EQ(some[i * shape.chromosomes + c], all[named[i] * shape.chromosomes + c]) << named[i] << ", " << c;
+        }
+    }
+    std::vector<float> two(2 * shape.chromosomes);
+    for (const std::vector<std::uint32_t>& bad : std::vector<std::vector<std::uint32_t>>{{2, 1}, {3, 3}, {0, 6}}) {
+        EXPECT_THROW(backend->evaluate_populations(*batch, bad, two), pe::InputError);
+    }
+    EXPECT_THROW(backend->evaluate_populations(*batch, named, two), pe::InputError);   // 3 populations, 2 rows
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, EvaluatePopulations, testing::Values("cpu", "vulkan"));
 
 INSTANTIATE_TEST_SUITE_P(Table, Conformance, testing::ValuesIn(conformance_cases()),
                          [](const testing::TestParamInfo<Case>& info) { return info.param.name; });

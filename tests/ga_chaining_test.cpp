@@ -96,11 +96,12 @@ std::vector<float> costs_from(pe::Backend& backend, const pe::motion::Reference&
     return costs;
 }
 
-// The price of learned chaining: one pass a generation (at most one re-cost of the batch, as the backend counts
-// its evaluate calls) and the fixed point only where the run ends. After every generation each base is the pose
+// The price of learned chaining: one pass a generation (at most one re-cost, as the backend counts its evaluate
+// calls) and the fixed point only where the run ends. After every generation each base is the pose
 // the run's lowest-cost chromosomes reach, their costs measured from the bases before the pass, recomputed here
 // on a batch of another backend from the checkpoint's genes; the re-sort after the pass may change a best, so
-// the bases lag the best chromosomes now and then; and the run's evaluation count is what the backend costed.
+// the bases lag the best chromosomes now and then; and each generation costs its children and the populations
+// whose base moved, no others.
 TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
     const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
     auto cpu = pe::make_cpu_backend(0);
@@ -124,11 +125,34 @@ TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
     std::vector<pe::ga::Checkpoint> after_each = {initial};
     std::uint64_t calls = recosts();
     EXPECT_LE(calls, 1u);
+    // Each pass costs only the populations whose base moved (a population to a row here: one island each).
+    const pe::BatchShape& shape = initial.shape;
+    const auto moved_rows = [&](const std::vector<float>& from, const std::vector<float>& to) {
+        std::uint64_t moved = 0;
+        for (std::size_t row = 0; row < shape.populations; ++row) {
+            const auto first = std::ptrdiff_t(row * reference.transforms());
+            moved += !std::equal(from.begin() + first, from.begin() + first + reference.transforms(), to.begin() + first);
+        }
+        return moved;
+    };
+    const std::uint64_t initial_candidates = std::uint64_t(config.oversample + 1) * shape.chromosome_count();
+    const std::uint64_t children = std::uint64_t(shape.populations) * config.children();
+    std::uint64_t evaluations = engine.result().evaluations;
+    EXPECT_EQ(evaluations, initial_candidates + moved_rows(before, initial.bases) * shape.chromosomes);
     while (!engine.done()) {
         engine.step();
         EXPECT_LE(recosts() - calls, engine.done() ? reference.frames + 1u : 1u) << "generation " << engine.generation();
         calls = recosts();
-        if (!engine.done()) after_each.push_back(checkpoint_now());
+        const std::uint64_t now = engine.result().evaluations;
+        if (engine.done()) {
+            EXPECT_LE(now - evaluations, children + (reference.frames + 1u) * shape.chromosome_count());
+        } else {
+            after_each.push_back(checkpoint_now());
+            const std::vector<float>& previous = after_each[after_each.size() - 2].bases;
+            EXPECT_EQ(now - evaluations, children + moved_rows(previous, after_each.back().bases) * shape.chromosomes)
+                << "generation " << engine.generation();
+        }
+        evaluations = now;
     }
     int lagging = 0;
     for (const pe::ga::Checkpoint& state : after_each) {
@@ -140,10 +164,6 @@ TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
         before = state.bases;
     }
     EXPECT_GT(lagging, 0) << "one pass a generation should leave some bases a generation behind";
-    const pe::BatchShape& shape = initial.shape;
-    const std::uint64_t initial_candidates = std::uint64_t(config.oversample + 1) * shape.chromosome_count();
-    const std::uint64_t children = std::uint64_t(config.max_generations) * shape.populations * config.children();
-    EXPECT_EQ(engine.result().evaluations, initial_candidates + children + calls * shape.chromosome_count());
 }
 
 // Every cluster's reported best cost is its best chromosome's cost from the chained bases, and so the trial's

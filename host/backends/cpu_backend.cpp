@@ -3,19 +3,18 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <limits>
 #include <new>
-
-#include <limits>
-#include <limits>
+#include <numeric>
 #include <sstream>
 #include <thread>
 
 #include "backend.hpp"
-#include "backends/ql_learners.hpp"
-#include "backends/ql_learners.hpp"
-#include "errors.hpp"
 #include "backends/cpu_ga_lanes.hpp"
 #include "backends/op_recorder.hpp"
+#include "backends/ql_learners.hpp"
+#include "errors.hpp"
 #include "kernel_math.hpp"
 #include "thread_pool.hpp"
 
@@ -94,12 +93,18 @@ struct LaneGroup {
     std::uint32_t count;
 };
 
-std::vector<LaneGroup> lane_groups(std::uint32_t populations, std::uint32_t per_population) {
+std::vector<LaneGroup> lane_groups(std::span<const std::uint32_t> populations, std::uint32_t per_population) {
     std::vector<LaneGroup> groups;
-    for (std::uint32_t p = 0; p < populations; ++p)
+    for (std::uint32_t p : populations)
         for (std::uint32_t first = 0; first < per_population; first += cpu_lanes::kCpuLanes)
             groups.push_back({p, first, std::min(cpu_lanes::kCpuLanes, per_population - first)});
     return groups;
+}
+
+std::vector<std::uint32_t> every_population(const Batch& batch) {
+    std::vector<std::uint32_t> every(batch.shape().populations);
+    std::iota(every.begin(), every.end(), 0u);
+    return every;
 }
 
 std::vector<LaneGroup> lane_groups(std::span<const BredPair> pairs) {
@@ -166,17 +171,19 @@ public:
 
     void evaluate(Batch& batch, std::span<float> costs) override {
         const TimedOp timed(ops_, Op::evaluate);
-        CpuBatch& cpu = as_cpu(batch);
         batch.check_cost_span(costs);
-        const std::vector<LaneGroup> groups = lane_groups(batch.shape().populations, batch.shape().chromosomes);
-        pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
-            for (std::uint64_t i = begin; i < end; ++i) {
-                const LaneGroup& group = groups[i];
-                cpu.kernels.chromosome_costs(view_of(cpu, group.population), group.first, group.count,
-                                            cpu.costs.data() + batch.layout().slot(group.population, group.first));
-            }
-        });
-        slots_to_chromosome_major(batch.shape(), batch.layout(), cpu.costs, costs);
+        cost_populations(as_cpu(batch), every_population(batch));
+        slots_to_chromosome_major(batch.shape(), batch.layout(), as_cpu(batch).costs, costs);
+    }
+
+    void evaluate_populations(Batch& batch, std::span<const std::uint32_t> populations, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::evaluate);
+        check_populations(batch, populations, costs);
+        CpuBatch& cpu = as_cpu(batch);
+        cost_populations(cpu, populations);
+        const std::uint32_t n = batch.shape().chromosomes;
+        for (std::size_t i = 0; i < populations.size(); ++i)
+            for (std::uint32_t c = 0; c < n; ++c) costs[i * n + c] = cpu.costs[batch.layout().slot(populations[i], c)];
     }
 
     // The kernels read the host's targets: replacing them is all there is to do.
@@ -296,11 +303,23 @@ public:
     }
 
 private:
+    // Each chromosome of the named populations costed into its slot of cpu.costs.
+    void cost_populations(CpuBatch& cpu, std::span<const std::uint32_t> populations) {
+        const std::vector<LaneGroup> groups = lane_groups(populations, cpu.shape().chromosomes);
+        pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
+            for (std::uint64_t i = begin; i < end; ++i) {
+                const LaneGroup& group = groups[i];
+                cpu.kernels.chromosome_costs(view_of(cpu, group.population), group.first, group.count,
+                                            cpu.costs.data() + cpu.layout().slot(group.population, group.first));
+            }
+        });
+    }
+
     static CpuBatch& as_cpu(Batch& batch) { return static_cast<CpuBatch&>(batch); }
 
     template <typename CandidateOf>
     void initial_population(CpuBatch& batch, CandidateOf candidate_of, bool write) {
-        const std::vector<LaneGroup> groups = lane_groups(batch.shape().populations, batch.shape().chromosomes);
+        const std::vector<LaneGroup> groups = lane_groups(every_population(batch), batch.shape().chromosomes);
         pool_.parallel_for(groups.size(), [&](std::uint64_t begin, std::uint64_t end) {
             std::uint32_t candidates[cpu_lanes::kCpuLanes];
             std::uint32_t slots[cpu_lanes::kCpuLanes];

@@ -18,7 +18,7 @@ struct CostPush {
     std::uint32_t first_tile;
     std::uint32_t tiles_per_population;
     std::uint32_t chromosomes;
-    std::uint32_t tiles;
+    std::uint32_t begin_tile, end_tile;
 };
 
 struct PhiloxPush {

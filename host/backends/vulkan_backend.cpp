@@ -174,9 +174,29 @@ public:
         const TimedOp timed(ops_, Op::evaluate);
         VulkanBatch& vb = as_vulkan(batch);
         batch.check_cost_span(costs);
-        if (!vb.evaluate_sequence) vb.evaluate_sequence = record_evaluate(vb);
+        if (!vb.evaluate_sequence) vb.evaluate_sequence = record_evaluate(vb, {{0, batch.layout().tile_count}});
         vb.evaluate_sequence->run();
         slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
+    }
+
+    // A sequence of its own each call: the named populations' tiles, consecutive populations as one run.
+    void evaluate_populations(Batch& batch, std::span<const std::uint32_t> populations, std::span<float> costs) override {
+        const TimedOp timed(ops_, Op::evaluate);
+        check_populations(batch, populations, costs);
+        if (populations.empty()) return;
+        VulkanBatch& vb = as_vulkan(batch);
+        const TileLayout& layout = batch.layout();
+        std::vector<std::pair<std::uint64_t, std::uint64_t>> runs;
+        for (std::uint32_t p : populations) {
+            const std::uint64_t begin = std::uint64_t(p) * layout.tiles_per_population;
+            if (!runs.empty() && runs.back().second == begin) runs.back().second += layout.tiles_per_population;
+            else runs.push_back({begin, begin + layout.tiles_per_population});
+        }
+        record_evaluate(vb, runs)->run();
+        const std::span<const float> slots = mapped_costs(vb);
+        const std::uint32_t n = batch.shape().chromosomes;
+        for (std::size_t i = 0; i < populations.size(); ++i)
+            for (std::uint32_t c = 0; c < n; ++c) costs[i * n + c] = slots[layout.slot(populations[i], c)];
     }
 
     // Row by row into the upload buffer the cost and breed shaders bind: T + G floats a row.
@@ -391,7 +411,7 @@ private:
                                                 {&batch.target_rows}, {&batch.row_of_population},
                                                 batch.slots_of(batch.chosen, chunk), {&batch.ga_settings},
                                                 {&batch.gene_ranges}};
-            sequence->dispatch(pipeline, bindings, &push, slot_workgroups(layout, chunk));
+            sequence->dispatch(pipeline, bindings, &push, slot_workgroups(layout, chunk.tiles));
         }
         return sequence;
     }
@@ -582,26 +602,34 @@ private:
         return sequence;
     }
 
-    std::unique_ptr<vk::Sequence> record_evaluate(const VulkanBatch& batch) {
+    // Costs the tiles of `runs` ([begin, end) global tiles, ascending), chunk by chunk.
+    std::unique_ptr<vk::Sequence> record_evaluate(const VulkanBatch& batch,
+                                                  const std::vector<std::pair<std::uint64_t, std::uint64_t>>& runs) {
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
             shaders_of(batch).cost, {layout.tile_width, layout.genes, batch.targets().transforms,
                             static_cast<std::uint32_t>(batch.targets().cost), batch.targets().row_stride()});
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (const TileChunk& chunk : batch.plan.chunks) {
-            const shaders::CostPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
-                                         batch.shape().chromosomes, chunk.tiles};
             const vk::BufferRange bindings[] = {batch.genes_of(chunk), batch.slots_of(batch.costs, chunk),
                                                 {&batch.target_rows}, {&batch.row_of_population}};
-            sequence->dispatch(pipeline, bindings, &push, slot_workgroups(layout, chunk));
+            for (const auto& [run_begin, run_end] : runs) {
+                const std::uint64_t begin = std::max(run_begin, chunk.first_tile);
+                const std::uint64_t end = std::min<std::uint64_t>(run_end, chunk.first_tile + chunk.tiles);
+                if (begin >= end) continue;
+                const shaders::CostPush push{static_cast<std::uint32_t>(chunk.first_tile), layout.tiles_per_population,
+                                             batch.shape().chromosomes, std::uint32_t(begin - chunk.first_tile),
+                                             std::uint32_t(end - chunk.first_tile)};
+                sequence->dispatch(pipeline, bindings, &push, slot_workgroups(layout, end - begin));
+            }
         }
         return sequence;
     }
 
-    // A chunk's workgroups for the shaders that run one invocation per slot; never more than its tiles, which
-    // the plan keeps within maxComputeWorkGroupCount.
-    static std::uint32_t slot_workgroups(const TileLayout& layout, const TileChunk& chunk) {
-        const std::uint64_t slots = std::uint64_t(chunk.tiles) * layout.tile_width;
+    // The workgroups of `tiles` tiles for the shaders that run one invocation per slot; never more than the
+    // tiles, which the plan keeps within maxComputeWorkGroupCount.
+    static std::uint32_t slot_workgroups(const TileLayout& layout, std::uint64_t tiles) {
+        const std::uint64_t slots = tiles * layout.tile_width;
         return std::uint32_t((slots + shaders::kSlotWorkgroupSize - 1) / shaders::kSlotWorkgroupSize);
     }
 

@@ -515,35 +515,34 @@ void Engine::record_best_of(const std::vector<bool>& changed) {
         if (changed[p]) record_best(states_[p], config_, generation_);
 }
 
-// Learned chaining (engine.hpp's chain()): moves the bases to the chained best pose, re-costs the whole batch on
-// the backend and re-ranks the populations whose base moved, `passes` times at most or until no base moves.
-// One pass a generation, not the fixed point: each pass re-costs all P x N chromosomes (the backend has no
-// narrower evaluate), and a fixed point every generation took ~11 passes on the main job, ~9 times the budget
-// for a motion error about 5% lower. Each pass moves best chromosomes (problems x G floats) and every cost
-// (P x N floats) to the host and the moved rows (T + G floats and an index each) to the backend. Returns the
-// populations that were re-costed.
+// Learned chaining (engine.hpp's chain()): moves the bases to the chained best pose, re-costs the populations
+// whose base moved on the backend and re-ranks them, `passes` times at most or until no base moves. One pass a
+// generation, not the fixed point: a fixed point every generation took ~11 passes on the main job for a motion
+// error about 5% lower. Each pass moves best chromosomes (problems x G floats) and the re-costed populations'
+// costs (N floats each) to the host and the moved rows (T + G floats and an index each) to the backend. Returns
+// the populations that were re-costed.
 std::vector<bool> Engine::chain(std::uint32_t passes) {
     std::vector<bool> recosted(states_.size(), false);
     if (!chains_learned_) return recosted;
     const std::uint32_t n = config_.population;
     const Targets& targets = batch_->targets();
-    std::vector<float> costs(batch_->shape().chromosome_count());
     for (std::uint32_t pass = 0; pass < passes; ++pass) {
         const std::vector<std::uint32_t> moved = move_bases();
         totals_.bytes_from_backend += std::uint64_t(runs_) * clusters_ * batch_->shape().genes * 4;
         if (moved.empty()) break;
         totals_.bytes_to_backend += moved.size() * (std::uint64_t(targets.row_stride()) + 1) * 4;
-        backend_.evaluate(*batch_, costs);
-        totals_.evaluations += costs.size();
-        totals_.bytes_from_backend += costs.size() * 4;
         std::vector<bool> row_moved(targets.row_count(), false);
         for (std::uint32_t row : moved) row_moved[row] = true;
         std::vector<std::uint32_t> affected;
         for (std::uint32_t p = 0; p < states_.size(); ++p)
             if (row_moved[targets.row_of_population[p]]) affected.push_back(p);
+        std::vector<float> costs(affected.size() * std::size_t(n));
+        backend_.evaluate_populations(*batch_, affected, costs);
+        totals_.evaluations += costs.size();
+        totals_.bytes_from_backend += costs.size() * 4;
         for_each_population(backend_.threads(), affected.size(), [&](std::size_t i, ThreadPool* pool) {
             PopulationState& state = states_[affected[i]];
-            std::copy_n(costs.begin() + std::ptrdiff_t(affected[i]) * n, n, state.costs.begin());
+            std::copy_n(costs.begin() + std::ptrdiff_t(i) * n, n, state.costs.begin());
             rank(state, pool);
         });
         for (std::uint32_t p : affected) recosted[p] = true;

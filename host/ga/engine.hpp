@@ -43,12 +43,12 @@
 //         best = the best chromosome of every problem's best island, by current costs  (downloaded, G floats each)
 //         for each run: pose = start; for f = 0 .. F - 1: base of (run, f) = pose; pose += best of (run, f)
 //         no base changed (bit for bit): stop
-//         upload the changed rows; re-cost the batch on the backend (genes stay there; P x N costs come back);
-//         re-sort every population whose base changed
+//         upload the changed rows; re-cost the populations whose base changed on the backend (genes stay
+//         there; N costs each come back); re-sort them
 //     A re-sort can change a best chromosome, and so the bases after it: with one pass a generation the next
 //     generation's pass moves them, so a base lags the chained best pose by at most one generation (and a
 //     trial's cost, between generations, is measured against these bases). The price: at most one re-cost of
-//     the batch (P x N chromosomes) a generation.
+//     the populations whose base moved (at most P x N chromosomes) a generation.
 // settle(): where the run would end (g = MI, or no population running), chain(clusters + 1), which reaches the
 //     fixed point (cluster 0's base never moves, so pass k fixes the bases through k), and judge the re-costed
 //     populations again (some may breed on). So a run ends against the chained best pose (what result() reports
