@@ -96,13 +96,11 @@ std::vector<float> costs_from(pe::Backend& backend, const pe::motion::Reference&
     return costs;
 }
 
-// The price of learned chaining: one pass a generation (at most one re-cost, as the backend counts its evaluate
-// calls) and the fixed point only where the run ends. After every generation each base is the pose
-// the run's lowest-cost chromosomes reach, their costs measured from the bases before the pass, recomputed here
-// on a batch of another backend from the checkpoint's genes; the re-sort after the pass may change a best, so
-// the bases lag the best chromosomes now and then; and each generation costs its children and the populations
-// whose base moved, no others.
-TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
+// Learned chaining after every generation: each base is the pose the run's lowest-cost chromosomes reach, their
+// costs measured from those same bases (the fixed point), recomputed here on a batch of another backend from the
+// checkpoint's genes; at most clusters + 1 passes (as the backend counts its evaluate calls); and each generation
+// costs its children and re-costs the populations whose base moved, each at most once a pass.
+TEST(GaChaining, EveryGenerationEndsWithTheBasesAtTheChainedBestPose) {
     const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
     auto cpu = pe::make_cpu_backend(0);
     auto oracle_backend = pe::make_cpu_backend(0);
@@ -122,11 +120,8 @@ TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
     for (std::size_t row = 0; row < original.row_count(); ++row)
         before.insert(before.end(), original.rows.begin() + std::ptrdiff_t(row * original.row_stride()),
                       original.rows.begin() + std::ptrdiff_t(row * original.row_stride() + reference.transforms()));
-    std::vector<pe::ga::Checkpoint> after_each = {initial};
-    std::uint64_t calls = recosts();
-    EXPECT_LE(calls, 1u);
-    // Each pass costs only the populations whose base moved (a population to a row here: one island each).
     const pe::BatchShape& shape = initial.shape;
+    // Rows (a population each here: one island) whose base differs between two sets of bases.
     const auto moved_rows = [&](const std::vector<float>& from, const std::vector<float>& to) {
         std::uint64_t moved = 0;
         for (std::size_t row = 0; row < shape.populations; ++row) {
@@ -137,33 +132,34 @@ TEST(GaChaining, OnePassAGenerationMovesEveryBaseToTheChainedBestPose) {
     };
     const std::uint64_t initial_candidates = std::uint64_t(config.oversample + 1) * shape.chromosome_count();
     const std::uint64_t children = std::uint64_t(shape.populations) * config.children();
+    const std::uint64_t passes = reference.frames + 1u;
+    std::vector<pe::ga::Checkpoint> after_each = {initial};
+    std::uint64_t calls = recosts();
     std::uint64_t evaluations = engine.result().evaluations;
-    EXPECT_EQ(evaluations, initial_candidates + moved_rows(before, initial.bases) * shape.chromosomes);
+    EXPECT_LE(calls, passes);
+    EXPECT_GE(evaluations, initial_candidates + moved_rows(before, initial.bases) * shape.chromosomes);
+    EXPECT_LE(evaluations, initial_candidates + calls * shape.chromosome_count());
+    std::uint64_t moved_at_all = moved_rows(before, initial.bases);
     while (!engine.done()) {
         engine.step();
-        EXPECT_LE(recosts() - calls, engine.done() ? reference.frames + 1u : 1u) << "generation " << engine.generation();
+        after_each.push_back(checkpoint_now());
+        const std::uint64_t generation_calls = recosts() - calls;
+        const std::uint64_t generation_evaluations = engine.result().evaluations - evaluations;
+        const std::uint64_t moved = moved_rows(after_each[after_each.size() - 2].bases, after_each.back().bases);
+        EXPECT_LE(generation_calls, passes) << "generation " << engine.generation();
+        EXPECT_GE(generation_evaluations, children + moved * shape.chromosomes) << "generation " << engine.generation();
+        EXPECT_LE(generation_evaluations, children + generation_calls * shape.chromosome_count())
+            << "generation " << engine.generation();
+        moved_at_all += moved;
         calls = recosts();
-        const std::uint64_t now = engine.result().evaluations;
-        if (engine.done()) {
-            EXPECT_LE(now - evaluations, children + (reference.frames + 1u) * shape.chromosome_count());
-        } else {
-            after_each.push_back(checkpoint_now());
-            const std::vector<float>& previous = after_each[after_each.size() - 2].bases;
-            EXPECT_EQ(now - evaluations, children + moved_rows(previous, after_each.back().bases) * shape.chromosomes)
-                << "generation " << engine.generation();
-        }
-        evaluations = now;
+        evaluations = engine.result().evaluations;
     }
-    int lagging = 0;
+    EXPECT_GT(moved_at_all, 0u) << "the bases should follow the learned pose";
     for (const pe::ga::Checkpoint& state : after_each) {
-        const std::vector<float> costs = costs_from(*oracle_backend, reference, config, state, before);
+        const std::vector<float> costs = costs_from(*oracle_backend, reference, config, state, state.bases);
         EXPECT_EQ(state.bases, chained_bases(reference, lowest_cost_chromosomes(state.genes, costs, state.shape)))
             << "generation " << state.generation;
-        const std::vector<float> now = costs_from(*oracle_backend, reference, config, state, state.bases);
-        if (state.bases != chained_bases(reference, lowest_cost_chromosomes(state.genes, now, state.shape))) ++lagging;
-        before = state.bases;
     }
-    EXPECT_GT(lagging, 0) << "one pass a generation should leave some bases a generation behind";
 }
 
 // Every cluster's reported best cost is its best chromosome's cost from the chained bases, and so the trial's
@@ -246,9 +242,8 @@ TEST(GaChaining, CpuAndVulkanAgreeBitForBit) {
     expect_bitwise_equal(pe::ga::run(*cpu, reference, config), pe::ga::run(*vulkan, reference, config));
 }
 
-// A resumed engine puts the checkpoint's bases back and ends where the uninterrupted one ends; here the bases are
-// a generation behind the checkpoint's best chromosomes, so rebuilding them from those would end elsewhere. A
-// checkpoint of the other chaining is refused.
+// A resumed engine puts the checkpoint's bases back (the chained pose of its best chromosomes) and ends where the
+// uninterrupted one ends. A checkpoint of the other chaining is refused.
 TEST(GaChaining, ResumesAndRefusesTheOtherChaining) {
     const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
     auto cpu = pe::make_cpu_backend(0);
@@ -263,7 +258,7 @@ TEST(GaChaining, ResumesAndRefusesTheOtherChaining) {
     const pe::ga::Checkpoint state = pe::ga::read_checkpoint(path);
     auto oracle_backend = pe::make_cpu_backend(0);
     const std::vector<float> costs = costs_from(*oracle_backend, reference, config, state, state.bases);
-    EXPECT_NE(state.bases, chained_bases(reference, lowest_cost_chromosomes(state.genes, costs, state.shape)));
+    EXPECT_EQ(state.bases, chained_bases(reference, lowest_cost_chromosomes(state.genes, costs, state.shape)));
     config.resume_from = path;
     pe::ga::Engine resumed(*cpu, reference, config);
     while (!resumed.done()) resumed.step();

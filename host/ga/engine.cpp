@@ -330,9 +330,8 @@ void Engine::start() {
         states_[p].order.resize(n);
         rank(states_[p], pool);
     });
-    chain(1);
+    chain();
     for (PopulationState& state : states_) record_best(state, config_, 0);
-    settle();
     follow_motion();
 }
 
@@ -345,7 +344,6 @@ void Engine::resume(Checkpoint checkpoint) {
     totals_.bytes_to_backend = checkpoint.bytes_to_backend;
     totals_.bytes_from_backend = checkpoint.bytes_from_backend;
     generation_ = checkpoint.generation;
-    // Its costs were measured against its bases, which may lag its best chromosomes by a generation (chain()).
     if (chains_learned_) restore_bases(checkpoint.bases);
 }
 
@@ -371,10 +369,9 @@ void Engine::step() {
     breed(running);
     const bool migrating = config_.islands.neighbours() > 0 && config_.islands.islands > 1;
     if (migrating && generation_ % config_.islands.period == 0) migrate();
-    std::vector<bool> changed = chain(1);
+    std::vector<bool> changed = chain();
     for (std::uint32_t p : running) changed[p] = true;
     record_best_of(changed);
-    settle();
     follow_motion();
     if (checkpoint_due()) checkpoint(config_.checkpoint_path);
 }
@@ -516,17 +513,16 @@ void Engine::record_best_of(const std::vector<bool>& changed) {
 }
 
 // Learned chaining (engine.hpp's chain()): moves the bases to the chained best pose, re-costs the populations
-// whose base moved on the backend and re-ranks them, `passes` times at most or until no base moves. One pass a
-// generation, not the fixed point: a fixed point every generation took ~11 passes on the main job for a motion
-// error about 5% lower. Each pass moves best chromosomes (problems x G floats) and the re-costed populations'
-// costs (N floats each) to the host and the moved rows (T + G floats and an index each) to the backend. Returns
-// the populations that were re-costed.
-std::vector<bool> Engine::chain(std::uint32_t passes) {
+// whose base moved on the backend and re-ranks them, until no base moves (at most clusters + 1 passes). Each
+// pass moves best chromosomes (problems x G floats) and the re-costed populations' costs (N floats each) to the
+// host and the moved rows (T + G floats and an index each) to the backend. Returns the populations that were
+// re-costed.
+std::vector<bool> Engine::chain() {
     std::vector<bool> recosted(states_.size(), false);
     if (!chains_learned_) return recosted;
     const std::uint32_t n = config_.population;
     const Targets& targets = batch_->targets();
-    for (std::uint32_t pass = 0; pass < passes; ++pass) {
+    for (std::uint32_t pass = 0; pass <= clusters_; ++pass) {
         const std::vector<std::uint32_t> moved = move_bases();
         totals_.bytes_from_backend += std::uint64_t(runs_) * clusters_ * batch_->shape().genes * 4;
         if (moved.empty()) break;
@@ -548,13 +544,6 @@ std::vector<bool> Engine::chain(std::uint32_t passes) {
         for (std::uint32_t p : affected) recosted[p] = true;
     }
     return recosted;
-}
-
-// Where the run would end (MI reached, or every population stopped), learned chaining first takes the bases to
-// their fixed point (clusters + 1 passes suffice) and judges the populations they moved again, so that a run ends
-// against the final bases (a trial's cost is then its motion error) and a cluster above AC against them breeds on.
-void Engine::settle() {
-    if (done()) record_best_of(chain(clusters_ + 1));
 }
 
 // Sets every run's cluster bases (row run x clusters + k) to the start pose plus the best increments of its

@@ -12,8 +12,8 @@
 //     for each population p:                                         (or: restore genes, costs and curves)
 //         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
 //         sort the N by cost (ties: the lower slot)
-//     chain(1)                                                      learned chaining only, see below
-//     record every population's best cost; settle()
+//     chain()                                                       learned chaining only, see below
+//     record every population's best cost
 //
 // One generation g = step(), g = 1 .. MI:
 //     for each population p still running:                          (all of them at once, threaded / on device)
@@ -30,30 +30,26 @@
 //                       cost, kernels/problems/)
 //         sort by cost (ties: the lower slot)
 //     if islands > 1, the topology has links and g % period == 0:   migrate()
-//     chain(1)                                                      learned chaining only
+//     chain()                                                       learned chaining only
 //     for each population that ran or was re-costed: record its best cost; it stops once best < AC or g = MI
 //         (a stopped population whose base moved is judged again: above AC it breeds again, until MI)
-//     settle()
 //     with follow_motion_error: record every trial's motion error from its problems' best islands
 //     with a checkpoint path: write a checkpoint when g % checkpoint_every == 0, g = MI or nothing runs
 //
-// chain(passes), the clustered walk with Chaining::learned (original: cluster f's base is the original pose of
+// chain(), the clustered walk with Chaining::learned (original: cluster f's base is the original pose of
 // frame f - 1, fixed; whole motion: the start pose):
-//     repeat at most `passes` times:
+//     repeat at most clusters + 1 times:
 //         best = the best chromosome of every problem's best island, by current costs  (downloaded, G floats each)
 //         for each run: pose = start; for f = 0 .. F - 1: base of (run, f) = pose; pose += best of (run, f)
 //         no base changed (bit for bit): stop
 //         upload the changed rows; re-cost the populations whose base changed on the backend (genes stay
 //         there; N costs each come back); re-sort them
-//     A re-sort can change a best chromosome, and so the bases after it: with one pass a generation the next
-//     generation's pass moves them, so a base lags the chained best pose by at most one generation (and a
-//     trial's cost, between generations, is measured against these bases). The price: at most one re-cost of
-//     the populations whose base moved (at most P x N chromosomes) a generation.
-// settle(): where the run would end (g = MI, or no population running), chain(clusters + 1), which reaches the
-//     fixed point (cluster 0's base never moves, so pass k fixes the bases through k), and judge the re-costed
-//     populations again (some may breed on). So a run ends against the chained best pose (what result() reports
-//     as the learnt motion) and a cluster's cost is its share of the learnt motion's error: with mean absolute
-//     costs, a trial's cost = its motion error. A checkpoint holds the bases; a resumed run puts them back.
+//     A re-sort can change a best chromosome, and so the bases after it; cluster 0's base never moves, so pass k
+//     fixes the bases through k and clusters + 1 passes reach the fixed point: after every generation each
+//     base is the chained best pose, and a cluster's cost is its share of the learnt motion's error (with mean
+//     absolute costs, a trial's cost = its motion error). The price: the populations whose base moved,
+//     re-costed once a pass (the main job: ~3 passes a generation). A checkpoint holds the bases; a resumed
+//     run puts them back.
 //
 // Parameters (Config, ga.hpp) and their ranges:
 //     N population                  >= 4
@@ -139,8 +135,7 @@ private:
     void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
                           std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs);
     void record_best_of(const std::vector<bool>& changed);
-    std::vector<bool> chain(std::uint32_t passes);
-    void settle();
+    std::vector<bool> chain();
     std::vector<std::uint32_t> move_bases();
     std::vector<float> bases() const;
     void restore_bases(const std::vector<float>& bases);
