@@ -15,12 +15,7 @@ using pe::BatchShape;
 using pe::CostKind;
 using pe::Targets;
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 std::vector<float> costs_of(pe::Backend& backend, const BatchShape& shape, const Targets& targets,
                             const std::vector<float>& genes) {

@@ -15,12 +15,7 @@ const std::uint32_t kGenes = 6;
 const std::vector<float> kFather = {1, 2, 3, 4, 5, 6};
 const std::vector<float> kMother = {11, 12, 13, 14, 15, 16};
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 struct Family {
     std::unique_ptr<pe::Batch> batch;

@@ -147,12 +147,7 @@ TEST(GaRun, RefusesImpossibleConfigurations) {
     EXPECT_THROW(pe::ga::run(*cpu, reference, huge), pe::ResourceError);
 }
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 void expect_identical_populations(const pe::ga::Result& a, const pe::ga::Result& b) {
     ASSERT_EQ(a.populations.size(), b.populations.size());

@@ -7,12 +7,7 @@
 
 namespace {
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 std::vector<float> chromosome(const std::vector<float>& genes, const pe::BatchShape& shape, std::uint32_t p, std::uint32_t c) {
     const auto first = genes.begin() + std::ptrdiff_t((std::size_t(p) * shape.chromosomes + c) * shape.genes);

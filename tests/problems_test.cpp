@@ -55,12 +55,7 @@ const std::map<std::string, Formula>& formulas() {
     return all;
 }
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 // The costs `backend` gives `chromosomes` of `genes` genes of the benchmark.
 std::vector<float> kernel_costs(pe::Backend& backend, const pe::ga::Problem& problem, const std::vector<float>& genes) {

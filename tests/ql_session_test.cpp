@@ -15,12 +15,7 @@
 
 namespace {
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 // 20 frames of 3 random walks; the transformations have 9, 5 and 2 actions, so tables are padded.
 pe::QlProblem problem() {

@@ -15,18 +15,14 @@
 #include "errors.hpp"
 #include "kernel_math.hpp"
 #include "ql/ql.hpp"
+#include "test_support.hpp"
 
 namespace {
 
 using pe::ql::Config;
 using pe::ql::Result;
 
-std::vector<std::unique_ptr<pe::Backend>> both_backends() {
-    std::vector<std::unique_ptr<pe::Backend>> backends;
-    backends.push_back(pe::make_cpu_backend(0));
-    backends.push_back(pe::make_vulkan_backend(std::nullopt));
-    return backends;
-}
+using pe::test::both_backends;
 
 // Two frames of one transformation, both originals 1, starting at 0; actions add 0 or 1.
 pe::motion::Reference two_state_toy() {

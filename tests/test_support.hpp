@@ -1,12 +1,14 @@
 // Small builders shared by the test suites.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <cmath>
 #include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "backend.hpp"
 #include "batch.hpp"
 #include "motion/reference.hpp"
 
@@ -56,6 +58,14 @@ inline std::vector<float> random_genes(const BatchShape& shape, std::uint32_t se
     std::vector<float> genes(shape.chromosome_count() * shape.genes);
     for (float& g : genes) g = value(rng);
     return genes;
+}
+
+// The CPU backend and the Vulkan one (lavapipe in the tests), for the checks both must pass.
+inline std::vector<std::unique_ptr<Backend>> both_backends() {
+    std::vector<std::unique_ptr<Backend>> backends;
+    backends.push_back(make_cpu_backend(0));
+    backends.push_back(make_vulkan_backend(std::nullopt));
+    return backends;
 }
 
 // A walking-like cycle: two translations (forward progress with a bob, height) and rotations swinging
