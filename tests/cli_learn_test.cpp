@@ -291,35 +291,51 @@ TEST(CliLearn, TheLearnedClipsLoopOnAGeneratedSkeleton) {
     expect_loops(bvh, out);
 }
 
-// The done-when for the written clips, with the main job's own settings (25 runs, the paper's N, MI, AC,
-// learned chaining): each controller's written best run, its loop closed, keeps the pelvis height
-// (Hips.Yposition) within half the reference's range of it on average, measured on reference_vs_learned.csv.
-TEST(CliLearn, TheWrittenClipsKeepTheHipHeightWithinHalfItsRange) {
-    pe::test::TemporaryFolder folder("learn_hip_height");
-    const fs::path out = folder.path() / "results";
-    const pe::test::CommandResult run = pe::test::run_cli("learn --backend cpu --out " + out.string());
-    ASSERT_EQ(run.exit_code, 0) << run.output;
+// Each controller's written best run (its loop closed) keeps the pelvis height `height_channel` within half the
+// reference's range of it on average, measured on the results folder's reference_vs_learned.csv.
+void expect_hip_height_within_half_its_range(const fs::path& out, const std::string& height_channel) {
     std::ifstream rows(out / "reference_vs_learned.csv");
     std::vector<double> reference, ga, ql;
     for (std::string line; std::getline(rows, line);) {
         std::vector<std::string> cells;
         std::stringstream fields(line);
         for (std::string field; std::getline(fields, field, ',');) cells.push_back(field);
-        if (cells.size() == 5 && cells[1] == "Hips.Yposition") {
+        if (cells.size() == 5 && cells[1] == height_channel) {
             reference.push_back(std::stod(cells[2]));
             ga.push_back(std::stod(cells[3]));
             ql.push_back(std::stod(cells[4]));
         }
     }
-    ASSERT_EQ(reference.size(), 25u);
+    ASSERT_EQ(reference.size(), 25u) << height_channel;
     const double range = *std::max_element(reference.begin(), reference.end()) - *std::min_element(reference.begin(), reference.end());
     for (const auto& [name, learned] : {std::pair{"GA", &ga}, std::pair{"QL", &ql}}) {
         double error = 0;
         for (std::size_t f = 0; f < reference.size(); ++f) error += std::abs((*learned)[f] - reference[f]);
         error /= double(reference.size()) * range;
-        std::cout << name << " written clip: hip height error / range " << error << "\n";
+        std::cout << name << " written clip: " << height_channel << " error / range " << error << "\n";
         EXPECT_LT(error, 0.5) << name;
     }
+}
+
+// The done-when for the written clips, with the main job's own settings (25 runs, the paper's N, MI, AC,
+// learned chaining), on the bundled walk and on a generated skeleton (Z up, UpperLeg_L names, no T-pose row, a
+// hip crossing +-180) learned with no flags.
+TEST(CliLearn, TheWrittenClipsKeepTheHipHeightWithinHalfItsRange) {
+    pe::test::TemporaryFolder folder("learn_hip_height");
+    const fs::path bundled = folder.path() / "bundled";
+    const pe::test::CommandResult run = pe::test::run_cli("learn --backend cpu --out " + bundled.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    expect_hip_height_within_half_its_range(bundled, "Hips.Yposition");
+
+    const fs::path bvh = folder.path() / "walk.bvh";
+    pe::motion::write_bvh_file(bvh.string(), pe::test::z_up(pe::test::six_channels_per_joint(pe::test::renamed(
+                                                 pe::test::without_row_0(pe::test::across_180(pe::test::bundled_walk_file(), "LeftUpLeg")),
+                                                 pe::test::upper_leg_name))));
+    const fs::path generated = folder.path() / "generated";
+    const pe::test::CommandResult learned =
+        pe::test::run_cli("learn --backend cpu --bvh " + bvh.string() + " --out " + generated.string());
+    ASSERT_EQ(learned.exit_code, 0) << learned.output;
+    expect_hip_height_within_half_its_range(generated, "Hips.Zposition");
 }
 
 }  // namespace
