@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <numeric>
 
 #include "errors.hpp"
 
@@ -86,9 +87,16 @@ std::vector<float> from_tile_order(const BatchShape& shape, const TileLayout& la
 
 void slots_to_chromosome_major(const BatchShape& shape, const TileLayout& layout, std::span<const float> slots,
                                std::span<float> out) {
+    std::vector<std::uint32_t> every(shape.populations);
+    std::iota(every.begin(), every.end(), 0u);
+    slots_to_chromosome_major(layout, shape.chromosomes, slots, every, out);
+}
+
+void slots_to_chromosome_major(const TileLayout& layout, std::uint32_t chromosomes, std::span<const float> slots,
+                               std::span<const std::uint32_t> populations, std::span<float> out) {
     std::uint64_t target = 0;
-    for (std::uint32_t p = 0; p < shape.populations; ++p)
-        for (std::uint32_t c = 0; c < shape.chromosomes; ++c) out[target++] = slots[layout.slot(p, c)];
+    for (std::uint32_t p : populations)
+        for (std::uint32_t c = 0; c < chromosomes; ++c) out[target++] = slots[layout.slot(p, c)];
 }
 
 }  // namespace pe

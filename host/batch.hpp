@@ -77,5 +77,8 @@ std::vector<float> from_tile_order(const BatchShape& shape, const TileLayout& la
 // Per-chromosome values (costs) from tile order to [population][chromosome].
 void slots_to_chromosome_major(const BatchShape& shape, const TileLayout& layout, std::span<const float> slots,
                                std::span<float> out);
+// The same for the named populations only: out[i][chromosome] is population populations[i]'s.
+void slots_to_chromosome_major(const TileLayout& layout, std::uint32_t chromosomes, std::span<const float> slots,
+                               std::span<const std::uint32_t> populations, std::span<float> out);
 
 }  // namespace pe

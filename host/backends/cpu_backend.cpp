@@ -181,9 +181,7 @@ public:
         check_populations(batch, populations, costs);
         CpuBatch& cpu = as_cpu(batch);
         cost_populations(cpu, populations);
-        const std::uint32_t n = batch.shape().chromosomes;
-        for (std::size_t i = 0; i < populations.size(); ++i)
-            for (std::uint32_t c = 0; c < n; ++c) costs[i * n + c] = cpu.costs[batch.layout().slot(populations[i], c)];
+        slots_to_chromosome_major(batch.layout(), batch.shape().chromosomes, cpu.costs, populations, costs);
     }
 
     // The kernels read the host's targets: replacing them is all there is to do.

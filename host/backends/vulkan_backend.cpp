@@ -193,10 +193,7 @@ public:
             else runs.push_back({begin, begin + layout.tiles_per_population});
         }
         record_evaluate(vb, runs)->run();
-        const std::span<const float> slots = mapped_costs(vb);
-        const std::uint32_t n = batch.shape().chromosomes;
-        for (std::size_t i = 0; i < populations.size(); ++i)
-            for (std::uint32_t c = 0; c < n; ++c) costs[i * n + c] = slots[layout.slot(populations[i], c)];
+        slots_to_chromosome_major(layout, batch.shape().chromosomes, mapped_costs(vb), populations, costs);
     }
 
     // Row by row into the upload buffer the cost and breed shaders bind: T + G floats a row.

@@ -330,9 +330,10 @@ void Engine::start() {
         states_[p].order.resize(n);
         rank(states_[p], pool);
     });
-    chain();
+    std::vector<float> best;
+    chain(best);
     for (PopulationState& state : states_) record_best(state, config_, 0);
-    follow_motion();
+    follow_motion(best);
 }
 
 void Engine::resume(Checkpoint checkpoint) {
@@ -369,10 +370,11 @@ void Engine::step() {
     breed(running);
     const bool migrating = config_.islands.neighbours() > 0 && config_.islands.islands > 1;
     if (migrating && generation_ % config_.islands.period == 0) migrate();
-    std::vector<bool> changed = chain();
+    std::vector<float> best;
+    std::vector<bool> changed = chain(best);
     for (std::uint32_t p : running) changed[p] = true;
     record_best_of(changed);
-    follow_motion();
+    follow_motion(best);
     if (checkpoint_due()) checkpoint(config_.checkpoint_path);
 }
 
@@ -516,16 +518,19 @@ void Engine::record_best_of(const std::vector<bool>& changed) {
 // whose base moved on the backend and re-ranks them, until no base moves (at most clusters + 1 passes). Each
 // pass moves best chromosomes (problems x G floats) and the re-costed populations' costs (N floats each) to the
 // host and the moved rows (T + G floats and an index each) to the backend. Returns the populations that were
-// re-costed.
-std::vector<bool> Engine::chain() {
+// re-costed, and in `best` the best chromosomes the bases were chained from (empty where it did not chain).
+std::vector<bool> Engine::chain(std::vector<float>& best) {
     std::vector<bool> recosted(states_.size(), false);
+    best.clear();
     if (!chains_learned_) return recosted;
     const std::uint32_t n = config_.population;
     const Targets& targets = batch_->targets();
     for (std::uint32_t pass = 0; pass <= clusters_; ++pass) {
-        const std::vector<std::uint32_t> moved = move_bases();
+        best = best_chromosomes(backend_, *batch_, states_, islands_);
         totals_.bytes_from_backend += std::uint64_t(runs_) * clusters_ * batch_->shape().genes * 4;
+        const std::vector<std::uint32_t> moved = move_bases(best);
         if (moved.empty()) break;
+        best.clear();   // the re-sort below may change them
         totals_.bytes_to_backend += moved.size() * (std::uint64_t(targets.row_stride()) + 1) * 4;
         std::vector<bool> row_moved(targets.row_count(), false);
         for (std::uint32_t row : moved) row_moved[row] = true;
@@ -547,14 +552,14 @@ std::vector<bool> Engine::chain() {
 }
 
 // Sets every run's cluster bases (row run x clusters + k) to the start pose plus the best increments of its
-// clusters 0 .. k - 1, summed as learnt_motions sums them; returns the rows that changed (bit for bit).
-std::vector<std::uint32_t> Engine::move_bases() {
-    const std::vector<float> best = best_chromosomes(backend_, *batch_, states_, islands_);
+// clusters 0 .. k - 1 (`best`, [row][gene]), summed as learnt_motions sums them; returns the rows that changed
+// (bit for bit).
+std::vector<std::uint32_t> Engine::move_bases(const std::vector<float>& best) {
     const Targets& targets = batch_->targets();
     const std::uint32_t t_count = targets.transforms;
     const std::uint32_t stride = targets.row_stride();
     std::vector<std::uint32_t> moved;
-    std::vector<float> values;
+    std::vector<float> poses;
     for (std::uint32_t run = 0; run < runs_; ++run) {
         std::vector<float> pose = reference_->start;
         for (std::uint32_t k = 0; k < clusters_; ++k) {
@@ -562,15 +567,27 @@ std::vector<std::uint32_t> Engine::move_bases() {
             const float* current = targets.rows.data() + std::size_t(row) * stride;
             if (std::memcmp(current, pose.data(), t_count * sizeof(float)) != 0) {
                 moved.push_back(row);
-                values.insert(values.end(), pose.begin(), pose.end());
-                values.insert(values.end(), current + t_count, current + stride);   // the originals stay
+                poses.insert(poses.end(), pose.begin(), pose.end());
             }
             const float* chromosome = best.data() + std::size_t(row) * t_count;   // clustered: G = T
             for (std::uint32_t t = 0; t < t_count; ++t) pose[t] += chromosome[t];
         }
     }
-    if (!moved.empty()) backend_.set_target_rows(*batch_, moved, values);
+    if (!moved.empty()) set_bases(moved, poses);
     return moved;
+}
+
+// The named rows' bases set to `poses` ([i][transform]), on the host and the backend; their originals stay.
+void Engine::set_bases(const std::vector<std::uint32_t>& rows, const std::vector<float>& poses) {
+    const Targets& targets = batch_->targets();
+    const std::uint32_t t_count = targets.transforms;
+    std::vector<float> values;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const float* current = targets.rows.data() + std::size_t(rows[i]) * targets.row_stride();
+        values.insert(values.end(), poses.begin() + std::ptrdiff_t(i * t_count), poses.begin() + std::ptrdiff_t((i + 1) * t_count));
+        values.insert(values.end(), current + t_count, current + targets.row_stride());
+    }
+    backend_.set_target_rows(*batch_, rows, values);
 }
 
 // Learned chaining: every cluster's base, [row][transform], as the backend's targets hold it.
@@ -586,23 +603,17 @@ std::vector<float> Engine::bases() const {
 
 // Puts a checkpoint's bases back, every row's originals kept.
 void Engine::restore_bases(const std::vector<float>& bases) {
-    const Targets& targets = batch_->targets();
-    const std::uint32_t t_count = targets.transforms;
-    std::vector<std::uint32_t> rows;
-    std::vector<float> values;
-    for (std::uint32_t row = 0; row < targets.row_count(); ++row) {
-        const float* current = targets.rows.data() + std::size_t(row) * targets.row_stride();
-        rows.push_back(row);
-        values.insert(values.end(), bases.begin() + std::ptrdiff_t(row) * t_count, bases.begin() + std::ptrdiff_t(row + 1) * t_count);
-        values.insert(values.end(), current + t_count, current + targets.row_stride());
-    }
-    backend_.set_target_rows(*batch_, rows, values);
+    std::vector<std::uint32_t> rows(batch_->targets().row_count());
+    std::iota(rows.begin(), rows.end(), 0u);
+    set_bases(rows, bases);
 }
 
-void Engine::follow_motion() {
+// `best`: the current best chromosomes where chain() already downloaded them, else empty.
+void Engine::follow_motion(const std::vector<float>& best) {
     if (!config_.follow_motion_error) return;
-    const LearntMotions learnt = learnt_motions(*reference_, best_chromosomes(backend_, *batch_, states_, islands_),
-                                                clusters_, batch_->shape().genes);
+    const LearntMotions learnt = learnt_motions(
+        *reference_, best.empty() ? best_chromosomes(backend_, *batch_, states_, islands_) : best, clusters_,
+        batch_->shape().genes);
     for (std::uint32_t r = 0; r < runs_; ++r) motion_error_curves_[r].push_back(learnt.errors[r]);
 }
 

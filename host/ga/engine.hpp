@@ -135,11 +135,12 @@ private:
     void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
                           std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs);
     void record_best_of(const std::vector<bool>& changed);
-    std::vector<bool> chain();
-    std::vector<std::uint32_t> move_bases();
+    std::vector<bool> chain(std::vector<float>& best);
+    std::vector<std::uint32_t> move_bases(const std::vector<float>& best);
+    void set_bases(const std::vector<std::uint32_t>& rows, const std::vector<float>& poses);
     std::vector<float> bases() const;
     void restore_bases(const std::vector<float>& bases);
-    void follow_motion();
+    void follow_motion(const std::vector<float>& best);
     bool checkpoint_due() const;
     TrialResult trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const;
 
