@@ -110,6 +110,10 @@ private:
     QlTraffic traffic_;
 };
 
+// QL's rule for what it keeps in host memory (results, and the CPU session's tables): at most half the machine's
+// memory. Throws ResourceError "ql: WHAT need N bytes of host memory; ..." where `bytes` exceed it.
+void check_ql_host_memory(std::uint64_t bytes, const std::string& what);
+
 // A session of `backend` for `schedule`'s span, made through Backend::learn_ql (QlSchedule::open_session), which
 // both backends forward to their QL learners. Throws ResourceError before any work where the batch does not fit.
 std::unique_ptr<QlSession> start_ql(Backend& backend, const QlProblem& problem, QlSchedule schedule);

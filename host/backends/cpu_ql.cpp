@@ -2,7 +2,6 @@
 // learners of the batch. A session keeps every learner's table, path and errors in host memory between calls, so a
 // call copies nothing in or out; a learner's table (F x A floats, 4 KB for the rotations) stays in the worker's
 // L1 for the iterations of one call.
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -46,12 +45,7 @@ private:
     void check_memory() const {
         const std::uint64_t needed =
             learners_ * (slots_ + problem_.frames + schedule_.learned_iterations()) * sizeof(float);
-        const std::uint64_t physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
-        if (needed > physical / 2) {
-            throw ResourceError("ql: the Q tables of " + std::to_string(schedule_.characters) + " characters need " +
-                                std::to_string(needed) + " bytes of host memory; this machine has " +
-                                std::to_string(physical) + " (at most half of it is used)");
-        }
+        check_ql_host_memory(needed, "the Q tables of " + std::to_string(schedule_.characters) + " characters");
     }
 
     // Learner `id`'s view of the session's memory: its table holds frames x its own actions, frame-major, at the

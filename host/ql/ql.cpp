@@ -1,7 +1,5 @@
 #include "ql/ql.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -70,12 +68,7 @@ void check_host_memory(const Config& config, const QlProblem& problem, bool tabl
             (config.iterations + problem.frames + (tables ? problem.frames * problem.max_actions : 0)) +
         config.iterations;
     const std::uint64_t needed = std::uint64_t(config.characters) * per_character * 4;
-    const std::uint64_t physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
-    if (needed > physical / 2) {
-        throw ResourceError("ql: the results of " + std::to_string(config.characters) + " characters need " +
-                            std::to_string(needed) + " bytes of host memory; this machine has " +
-                            std::to_string(physical) + " (at most half of it is used)");
-    }
+    check_ql_host_memory(needed, "the results of " + std::to_string(config.characters) + " characters");
 }
 
 // The character errors of every iteration and their mean, smallest and largest, from the learners' sums over

@@ -1,11 +1,22 @@
-// The backend-neutral half of QlSession (host/backend_ql.hpp): argument checks, counts, and the two ways a
-// backend's learn_ql uses a session.
+// The backend-neutral half of QlSession (host/backend_ql.hpp): argument checks, counts, QL's host-memory rule,
+// and the two ways a backend's learn_ql uses a session.
+#include <unistd.h>
+
 #include <stdexcept>
 #include <string>
 
 #include "backend.hpp"
+#include "errors.hpp"
 
 namespace pe {
+
+void check_ql_host_memory(std::uint64_t bytes, const std::string& what) {
+    const std::uint64_t physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    if (bytes > physical / 2) {
+        throw ResourceError("ql: " + what + " need " + std::to_string(bytes) + " bytes of host memory; this machine has " +
+                            std::to_string(physical) + " (at most half of it is used)");
+    }
+}
 
 QlSession::QlSession(const QlSchedule& schedule)
     : first_(schedule.first_iteration), end_(schedule.end_iteration), done_(schedule.first_iteration) {
