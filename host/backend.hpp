@@ -192,9 +192,12 @@ public:
     // Calls and seconds of every op so far (OpTimes); timing adds no waits.
     virtual OpTimes op_times() const = 0;
 
-    // Q-learning (kernels/ql.h, backend_ql.hpp): every learner of the batch for the whole schedule. Throws
-    // ResourceError before any work where the batch does not fit the device.
-    virtual QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) = 0;
+    // Q-learning (kernels/ql.h, backend_ql.hpp): the learners of the batch kept in the backend for the schedule's
+    // span, learning as the session's advance() asks. Throws ResourceError before any work where the batch does
+    // not fit the device.
+    virtual std::unique_ptr<QlSession> start_ql(const QlProblem& problem, const QlSchedule& schedule) = 0;
+    // The schedule's span learned in one session and read back (the tables where kept).
+    QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule);
 };
 
 // Argument checks both backends make before touching memory; each throws InputError naming the problem.

@@ -1,5 +1,6 @@
-// Q-learning as a backend operation (Backend::learn_ql, or a QlSession over several calls): the problem a batch of
-// learners learns, how they learn it, and what comes back, in the layouts of kernels/ql.h. The QL driver (host/ql)
+// Q-learning as a backend operation (Backend::learn_ql, or a QlSession from Backend::start_ql over several
+// calls): the problem a batch of learners learns, how they learn it, and what comes back, in the layouts of
+// kernels/ql.h. The QL driver (host/ql)
 // builds these from a reference motion and a ql::Config; both backends run every learner from the same kernel
 // source.
 #pragma once
@@ -10,8 +11,6 @@
 #include <vector>
 
 namespace pe {
-
-class Backend;
 
 // One learner per (character, transform); every character learns the same problem.
 struct QlProblem {
@@ -28,8 +27,6 @@ struct QlProblem {
 // One call learns iterations [first_iteration, end_iteration) of them, from start_q_tables (laid out as
 // QlLearned::q_tables) or, when that is empty, from Q = 0; learner_errors then holds those iterations only. So a
 // run learned in several calls, each continuing the last one's tables, equals the run learned in one.
-// open_session: the call learns nothing and returns the session (QlLearned::session) that learns that span;
-// start_ql() below is how callers ask for one.
 struct QlSchedule {
     std::uint32_t characters = 1;
     std::uint32_t iterations = 1;
@@ -41,12 +38,9 @@ struct QlSchedule {
     bool keep_q_tables = false;
     std::uint32_t first_iteration = 0, end_iteration = 1;
     std::span<const float> start_q_tables;
-    bool open_session = false;
 
     std::uint32_t learned_iterations() const { return end_iteration - first_iteration; }
 };
-
-class QlSession;
 
 struct QlLearned {
     std::vector<float> learner_errors;           // [iteration][transform][character]: sums over frames
@@ -54,7 +48,6 @@ struct QlLearned {
     std::vector<float> q_tables;                 // [character][transform][frame][max_actions], when kept
     double learn_seconds = 0;                    // the learning itself, without set-up and read-back
     std::optional<double> device_seconds;        // the device's own time, where it has timestamps
-    std::unique_ptr<QlSession> session;          // QlSchedule::open_session: the session, and nothing else
 };
 
 // What crossed between the caller's memory and the learners' state in a session: bytes each way, and how often
@@ -114,12 +107,5 @@ private:
 // memory. Throws ResourceError "ql: WHAT need N bytes of host memory; ..." where `bytes` exceed it.
 void check_ql_host_memory(std::uint64_t bytes, const std::string& what);
 
-// A session of `backend` for `schedule`'s span, made through Backend::learn_ql (QlSchedule::open_session), which
-// both backends forward to their QL learners. Throws ResourceError before any work where the batch does not fit.
-std::unique_ptr<QlSession> start_ql(Backend& backend, const QlProblem& problem, QlSchedule schedule);
-
-// What a backend's learn_ql returns from the session it started for `schedule`: the session where
-// schedule.open_session; else the span learned in one advance and read back (the tables where kept).
-QlLearned learned_through(std::unique_ptr<QlSession> session, const QlSchedule& schedule);
 
 }  // namespace pe

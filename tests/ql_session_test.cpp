@@ -59,7 +59,7 @@ TEST(QlSession, SteppedOneIterationAtATimeEqualsOneCallOnBothBackends) {
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
         const pe::QlLearned whole = backend->learn_ql(p, schedule());
-        const std::unique_ptr<pe::QlSession> session = pe::start_ql(*backend, p, schedule());
+        const std::unique_ptr<pe::QlSession> session = backend->start_ql(p, schedule());
         EXPECT_EQ(session->traffic().uploaded_bytes, problem_bytes(p));
         for (std::uint32_t end = 1; end <= 5; ++end) {
             session->advance(end);
@@ -80,7 +80,7 @@ TEST(QlSession, ReadsBetweenStepsLeaveTheRunAsItWasOnBothBackends) {
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
         const pe::QlLearned whole = backend->learn_ql(p, schedule());
-        const std::unique_ptr<pe::QlSession> session = pe::start_ql(*backend, p, schedule());
+        const std::unique_ptr<pe::QlSession> session = backend->start_ql(p, schedule());
         session->advance(2);
         const std::vector<float> first_two = session->learner_errors();
         EXPECT_EQ(first_two, std::vector<float>(whole.learner_errors.begin(),
@@ -110,7 +110,7 @@ TEST(QlSession, StagingResumedSteppedRunEqualsTheCpuBackend) {
     pe::QlSchedule rest = schedule();
     rest.first_iteration = 2;
     rest.start_q_tables = start.q_tables;
-    const std::unique_ptr<pe::QlSession> session = pe::start_ql(*vulkan, p, rest);
+    const std::unique_ptr<pe::QlSession> session = vulkan->start_ql(p, rest);
     for (std::uint32_t end = 3; end <= 5; ++end) session->advance(end);
     EXPECT_EQ(session->q_tables(), whole.q_tables);
     EXPECT_EQ(session->policies(), whole.policies);
@@ -124,12 +124,12 @@ TEST(QlSession, BadStepsAndEarlyReadsAreRefused) {
     pe::QlSchedule empty = schedule();
     empty.first_iteration = 3;
     empty.end_iteration = 3;
-    EXPECT_THROW(pe::start_ql(*cpu, problem(), empty), std::invalid_argument);
+    EXPECT_THROW(cpu->start_ql(problem(), empty), std::invalid_argument);
     pe::QlSchedule past_the_run = schedule();
     past_the_run.end_iteration = 6;
-    EXPECT_THROW(pe::start_ql(*cpu, problem(), past_the_run), std::invalid_argument);
+    EXPECT_THROW(cpu->start_ql(problem(), past_the_run), std::invalid_argument);
 
-    const std::unique_ptr<pe::QlSession> session = pe::start_ql(*cpu, problem(), schedule());
+    const std::unique_ptr<pe::QlSession> session = cpu->start_ql(problem(), schedule());
     EXPECT_THROW(session->policies(), std::logic_error);
     EXPECT_THROW(session->learner_errors(), std::logic_error);
     EXPECT_THROW(session->advance(0), std::invalid_argument);

@@ -129,8 +129,8 @@ public:
         return {unbounded, std::numeric_limits<std::uint32_t>::max(), 1, unbounded, available_memory_bytes()};
     }
     OpTimes op_times() const override { return ops_.times(); }
-    QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) override {
-        return learn_ql_on_cpu(pool_, problem, schedule);
+    std::unique_ptr<QlSession> start_ql(const QlProblem& problem, const QlSchedule& schedule) override {
+        return start_ql_on_cpu(pool_, problem, schedule);
     }
     std::string device_description() const override {
         std::ostringstream out;

@@ -138,8 +138,8 @@ private:
 
 }  // namespace
 
-QlLearned learn_ql_on_cpu(ThreadPool& threads, const QlProblem& problem, const QlSchedule& schedule) {
-    return learned_through(std::make_unique<CpuQlSession>(threads, problem, schedule), schedule);
+std::unique_ptr<QlSession> start_ql_on_cpu(ThreadPool& threads, const QlProblem& problem, const QlSchedule& schedule) {
+    return std::make_unique<CpuQlSession>(threads, problem, schedule);
 }
 
 }  // namespace pe

@@ -123,8 +123,8 @@ public:
                 info.max_allocation_bytes, info.device_local_bytes};
     }
     OpTimes op_times() const override { return ops_.times(); }
-    QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule) override {
-        return learn_ql_on_vulkan(context_, problem, schedule);
+    std::unique_ptr<QlSession> start_ql(const QlProblem& problem, const QlSchedule& schedule) override {
+        return start_ql_on_vulkan(context_, problem, schedule);
     }
     std::string device_description() const override {
         const vk::DeviceInfo& info = context_.device_info();

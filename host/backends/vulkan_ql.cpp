@@ -392,8 +392,9 @@ private:
 
 }  // namespace
 
-QlLearned learn_ql_on_vulkan(vk::Context& context, const QlProblem& problem, const QlSchedule& schedule) {
-    return learned_through(std::make_unique<VulkanQlSession>(context, problem, schedule), schedule);
+std::unique_ptr<QlSession> start_ql_on_vulkan(vk::Context& context, const QlProblem& problem,
+                                              const QlSchedule& schedule) {
+    return std::make_unique<VulkanQlSession>(context, problem, schedule);
 }
 
 }  // namespace pe

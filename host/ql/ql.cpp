@@ -164,7 +164,7 @@ void learn(Backend& backend, const QlProblem& problem, const Config& config, con
     QlSchedule schedule = schedule_of(config);
     schedule.first_iteration = state.iterations_done;
     schedule.start_q_tables = state.q_tables;   // empty at the start of a new run: Q = 0
-    const std::unique_ptr<QlSession> session = start_ql(backend, problem, schedule);
+    const std::unique_ptr<QlSession> session = backend.start_ql(problem, schedule);
     const std::size_t resumed = state.learner_errors.size();
     while (session->iterations_done() < config.iterations) {
         const std::uint32_t first = session->iterations_done();

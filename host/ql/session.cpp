@@ -56,19 +56,9 @@ std::vector<float> QlSession::q_tables() {
     return read_q_tables();
 }
 
-std::unique_ptr<QlSession> start_ql(Backend& backend, const QlProblem& problem, QlSchedule schedule) {
-    schedule.open_session = true;
-    std::unique_ptr<QlSession> session = std::move(backend.learn_ql(problem, schedule).session);
-    if (!session) throw std::logic_error("the " + backend.name() + " backend made no QL session");
-    return session;
-}
-
-QlLearned learned_through(std::unique_ptr<QlSession> session, const QlSchedule& schedule) {
+QlLearned Backend::learn_ql(const QlProblem& problem, const QlSchedule& schedule) {
+    const std::unique_ptr<QlSession> session = start_ql(problem, schedule);
     QlLearned learned;
-    if (schedule.open_session) {
-        learned.session = std::move(session);
-        return learned;
-    }
     session->advance(schedule.end_iteration);
     learned.learner_errors = session->learner_errors();
     learned.policies = session->policies();
