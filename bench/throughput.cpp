@@ -111,11 +111,22 @@ int run(int repeats, bool quick) {
         row("plain C++ loop (1 thread)", plain);
     }
     std::cout << "\n| the paper's clustered layout: 25 populations x N = 320, G = 6 | loop evaluations/s | cores used |\n|---|---|---|\n";
-    for (auto& backend : backends) {
+    // Vulkan breeds many populations in two halves, the host pairing and ranking one while the device breeds
+    // the other; beside it the same backend with one submission a generation, waited for.
+    std::vector<std::pair<std::string, Backend*>> clustered;
+    for (auto& backend : backends) clustered.push_back({"popengine " + backend->name(), backend.get()});
+    std::unique_ptr<Backend> serial_vulkan;
+    if (backends.size() > 1) {
+        setenv("POPENGINE_VULKAN_NO_OVERLAP", "1", 1);
+        serial_vulkan = make_vulkan_backend(std::nullopt);
+        unsetenv("POPENGINE_VULKAN_NO_OVERLAP");
+        clustered.push_back({"popengine vulkan, one submission a generation (no overlap)", serial_vulkan.get()});
+    }
+    for (auto& [engine, backend] : clustered) {
         ga::Config config = throughput_config(320, 200);
         config.layout = ga::Layout::clustered;
         const Measure m = median_of(repeats, [&] { return time_popengine(*backend, reference, config); });
-        std::cout << "| popengine " << backend->name() << " | " << mega(m.loop_rate) << " | " << fixed(m.cores, 2) << " |\n";
+        std::cout << "| " << engine << " | " << mega(m.loop_rate) << " | " << fixed(m.cores, 2) << " |\n";
     }
     std::cout << "\n| the paper's single run, N = 320 x 100 generations, end to end | ms |\n|---|---|\n";
     for (auto& backend : backends) {

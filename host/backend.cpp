@@ -136,6 +136,52 @@ void check_children(const Batch& batch, std::span<const ChildRecord> children, s
     }
 }
 
+void Batch::check_no_breed_in_flight(const char* call) const {
+    for (std::uint32_t half = 0; half < 2; ++half) {
+        if (breeds_in_flight_[half].started) {
+            throw InputError(std::string(call) + ": half " + std::to_string(half) +
+                             " of a breed is in flight; finish_breed it first");
+        }
+    }
+}
+
+void Backend::breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
+                    std::span<float> child_costs) {
+    start_breed(batch, 0, generation, children, child_costs);
+    finish_breed(batch, 0);
+}
+
+void Backend::start_breed(Batch& batch, std::uint32_t half, std::uint32_t generation,
+                          std::span<const ChildRecord> children, std::span<float> child_costs) {
+    if (half > 1) throw InputError("start_breed: half " + std::to_string(half) + " (0 or 1)");
+    auto& in_flight = batch.breeds_in_flight_;
+    if (half == 0) {
+        batch.check_no_breed_in_flight("start_breed");
+    } else {
+        if (in_flight[1].started) throw InputError("start_breed: half 1 is in flight; finish_breed it first");
+        if (!in_flight[0].started || in_flight[0].generation != generation) {
+            throw InputError("start_breed: half 1 starts only while half 0 of generation " + std::to_string(generation) +
+                             " is in flight");
+        }
+        if (in_flight[0].has_children && !children.empty() && children.front().population <= in_flight[0].last_population) {
+            throw InputError("start_breed: half 1's populations must follow half 0's (the last is " +
+                             std::to_string(in_flight[0].last_population) + ")");
+        }
+    }
+    check_children(batch, children, child_costs);
+    submit_breed(batch, half, generation, children, child_costs);
+    in_flight[half] = {true, generation, children.empty() ? 0 : children.back().population, !children.empty()};
+}
+
+void Backend::finish_breed(Batch& batch, std::uint32_t half) {
+    if (half > 1 || !batch.breeds_in_flight_[half].started) {
+        throw InputError("finish_breed: half " + std::to_string(half) + " is not in flight");
+    }
+    // Finished even where the wait fails: a lost device leaves nothing in flight.
+    batch.breeds_in_flight_[half].started = false;
+    complete_breed(batch, half);
+}
+
 void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_t chromosome) {
     if (population >= batch.shape().populations || chromosome >= batch.shape().chromosomes) {
         throw InputError("chromosome (" + std::to_string(population) + ", " + std::to_string(chromosome) +

@@ -93,8 +93,19 @@ public:
     // Overwrites the named rows of the host's targets with values [i][row float] (the backend's copy is the
     // backend's to update: Backend::set_target_rows); InputError for a row out of range or a size mismatch.
     void replace_target_rows(std::span<const std::uint32_t> rows, std::span<const float> values);
+    // InputError naming `call` while a half of a breed is in flight (Backend::start_breed).
+    void check_no_breed_in_flight(const char* call) const;
 
 private:
+    friend class Backend;   // keeps the halves in flight
+    struct BreedInFlight {
+        bool started = false;
+        std::uint32_t generation = 0;
+        std::uint32_t last_population = 0;   // of its children; none where it has no children
+        bool has_children = false;
+    };
+    std::array<BreedInFlight, 2> breeds_in_flight_{};
+
     BatchShape shape_;
     TileLayout layout_;
     Targets targets_;
@@ -172,8 +183,19 @@ public:
     virtual void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen,
                                           std::span<float> costs) = 0;
     // Makes, mutates and costs the children (grouped by ascending population); child_costs[i] is children[i]'s.
-    virtual void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
-                       std::span<float> child_costs) = 0;
+    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children, std::span<float> child_costs);
+    // breed() in two halves, so that the host's work for one half overlaps the device's for the other:
+    // start_breed(half) begins as breed() does and may return before the children are bred (Vulkan: submitted,
+    // not waited for); finish_breed(half) waits and writes the costs into the span start_breed was given, which
+    // must live until then. Half 0 starts when nothing is in flight; half 1 only while half 0 of the same
+    // generation is, with populations after half 0's; each half finishes once, in either order. While a half is
+    // in flight no other call may touch the batch (InputError). Results equal one breed() of both halves.
+    void start_breed(Batch& batch, std::uint32_t half, std::uint32_t generation, std::span<const ChildRecord> children,
+                     std::span<float> child_costs);
+    void finish_breed(Batch& batch, std::uint32_t half);
+    // True where start_breed returns before the children are bred (Vulkan, unless POPENGINE_VULKAN_NO_OVERLAP=1):
+    // only there is a breed in two halves worth its second submission.
+    virtual bool breeds_apart_from_host() const = 0;
     // Islands: copies every migration's source over its destination inside the backend, every source read
     // before any destination is written.
     virtual void migrate(Batch& batch, std::span<const Migration> migrations) = 0;
@@ -198,6 +220,12 @@ public:
     virtual std::unique_ptr<QlSession> start_ql(const QlProblem& problem, const QlSchedule& schedule) = 0;
     // The schedule's span learned in one session and read back (the tables where kept).
     QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule);
+
+protected:
+    // start_breed and finish_breed after their argument and order checks.
+    virtual void submit_breed(Batch& batch, std::uint32_t half, std::uint32_t generation,
+                              std::span<const ChildRecord> children, std::span<float> child_costs) = 0;
+    virtual void complete_breed(Batch& batch, std::uint32_t half) = 0;
 };
 
 // Argument checks both backends make before touching memory; each throws InputError naming the problem.

@@ -31,11 +31,13 @@ layout(std430, binding = 3) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
 layout(std430, binding = 4) readonly buffer MutationSkips { uint mutation_skips[]; };
 // Written by the host each generation; the first three words are the indirect dispatch's workgroup counts, so
-// the recorded command buffer is submitted unchanged generation after generation.
+// the recorded command buffer is submitted unchanged generation after generation. The pairs are records
+// first_pair .. first_pair + pair_count - 1 (a breed's second half follows its first in the same records).
 layout(std430, binding = 5) readonly buffer Dispatch {
     uvec3 workgroups;
     uint pair_count;
     uint generation;
+    uint first_pair;
 } dispatch;
 // Per setting, TRANSFORMS gene ranges m_t.
 layout(std430, binding = 6) readonly buffer GeneRanges { float gene_ranges[]; };
@@ -74,8 +76,8 @@ uint overlay[2u * GENES];
 #include "ga_ops.h"
 
 void main() {
-    uint index = gl_GlobalInvocationID.x;
-    if (index >= dispatch.pair_count) return;
+    if (gl_GlobalInvocationID.x >= dispatch.pair_count) return;
+    uint index = dispatch.first_pair + gl_GlobalInvocationID.x;
     uvec4 slots = pairs[2u * index];
     uvec4 about = pairs[2u * index + 1u];
     GaPair pair;

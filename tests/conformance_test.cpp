@@ -7,13 +7,17 @@
 // cases make one population span several bindings and dispatches, as a population of 10^6 x 150 does on lavapipe.
 // "staging" cases run the whole table again under the discrete-memory seam (POPENGINE_VULKAN_DISCRETE_MEMORY):
 // genes in memory the host cannot map, staging copies, flushes and invalidates, as on a discrete GPU.
+// "breed_halves" cases breed in two halves both in flight (the engine's overlap of host and device work), and
+// match the CPU's breed of every population in one call.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <span>
 
 #include "backend.hpp"
 #include "backend_ql.hpp"
@@ -27,7 +31,9 @@ using pe::CostKind;
 
 constexpr float kRelativeBound = 1e-5f;
 
-enum class Op { evaluate, init_score, init_write, breed, migrate, evaluate_some };
+// breed_halves: the breed in two halves of the populations, both in flight at once (Backend::start_breed), against
+// the CPU's breed of all in one call.
+enum class Op { evaluate, init_score, init_write, breed, migrate, evaluate_some, breed_halves };
 
 struct Case {
     std::string name;
@@ -129,6 +135,21 @@ Outcome run_case(pe::Backend& backend, const Case& c) {
             outcome.costs = child_costs;
             break;
         }
+        case Op::breed_halves: {
+            const std::vector<pe::ChildRecord> children = children_for(shape, 5);
+            std::vector<float> child_costs(children.size());
+            const auto second = std::size_t(std::find_if(children.begin(), children.end(), [&](const pe::ChildRecord& child) {
+                                                return child.population >= shape.populations / 2;
+                                            }) - children.begin());
+            const std::span<const pe::ChildRecord> all(children);
+            const std::span<float> costs_out(child_costs);
+            backend.start_breed(*batch, 0, 3, all.first(second), costs_out.first(second));
+            backend.start_breed(*batch, 1, 3, all.subspan(second), costs_out.subspan(second));
+            backend.finish_breed(*batch, 1);
+            backend.finish_breed(*batch, 0);
+            outcome.costs = child_costs;
+            break;
+        }
         case Op::migrate: backend.migrate(*batch, migrations_for(shape)); break;
     }
     outcome.genes = backend.read_genes(*batch);
@@ -204,6 +225,7 @@ std::vector<Case> conformance_cases() {
             cases.push_back({"breed_" + std::string(m.name) + "_" + shape, Op::breed, s.shape, s.transforms,
                              CostKind::mean_absolute, m.mating, m.blend_rate});
         }
+        if (s.shape.populations >= 2) cases.push_back({"breed_halves_" + shape, Op::breed_halves, s.shape, s.transforms});
     }
     // Two-point crossover's short chromosomes, where the cuts cannot be drawn as for longer ones.
     for (std::uint32_t genes : {1u, 2u, 3u}) {
@@ -235,8 +257,9 @@ std::vector<Case> conformance_cases() {
     } seams[] = {{"_chunk_P9_N40_G24", {9, 40, 24}, 2}, {"_split_P3_N40_G24", {3, 40, 24}, 0.5}};
     for (const auto& seam : seams) {
         const std::size_t first = cases.size();
-        for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate, Op::evaluate_some}) {
-            const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate", "evaluate_some"};
+        for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate, Op::evaluate_some, Op::breed_halves}) {
+            const char* names[] = {"evaluate", "init_score", "init_write", "breed", "migrate", "evaluate_some",
+                                   "breed_halves"};
             cases.push_back({names[int(op)] + std::string(seam.name), op, seam.shape, 6});
         }
         for (const auto& m : matings) {
@@ -253,7 +276,9 @@ class Conformance : public testing::TestWithParam<Case> {};
 TEST_P(Conformance, VulkanMatchesCpu) {
     const Case& c = GetParam();
     auto cpu = pe::make_cpu_backend(0);
-    const Outcome expected = run_case(*cpu, c);
+    Case oracle = c;
+    if (c.op == Op::breed_halves) oracle.op = Op::breed;
+    const Outcome expected = run_case(*cpu, oracle);
     const SeamVariables unset_at_end;
     if (c.binding_populations > 0) set_chunk_caps(c.shape, c.binding_populations);
     if (c.staging) setenv("POPENGINE_VULKAN_DISCRETE_MEMORY", "1", 1);
@@ -271,8 +296,12 @@ TEST_P(Conformance, TheCaseDoesWork) {
     auto cpu = pe::make_cpu_backend(0);
     const Outcome outcome = run_case(*cpu, c);
     const std::vector<float> written = pe::test::random_genes(c.shape, 17, 4.0f);
-    if (c.op == Op::breed || c.op == Op::migrate || c.op == Op::init_write) EXPECT_NE(outcome.genes, written);
-    else EXPECT_EQ(outcome.genes, written);
+    if (c.op == Op::breed || c.op == Op::breed_halves || c.op == Op::migrate || c.op == Op::init_write) {
+        EXPECT_NE(outcome.genes, written);
+    }
+    else {
+        EXPECT_EQ(outcome.genes, written);
+    }
     if (c.shape.chromosome_count() > 1) {
         EXPECT_NE(*std::min_element(outcome.costs.begin(), outcome.costs.end()),
                   *std::max_element(outcome.costs.begin(), outcome.costs.end()));

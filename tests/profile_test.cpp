@@ -1,5 +1,6 @@
 // Backend::op_times() and popengine ga --profile: the ops a GA run made, counted against the calls its config
-// implies (oversample scoring rounds + one write for init, MI breeds, MI / period migrations), and times that are
+// implies (oversample scoring rounds + one write for init, MI breeds, each in two halves where the backend breeds
+// apart from the host and two populations run, MI / period migrations), and times that are
 // non-negative and fit inside the run's wall time, on both backends (Vulkan: lavapipe, under validation).
 #include <gtest/gtest.h>
 
@@ -35,6 +36,11 @@ std::unique_ptr<pe::Backend> backend_named(const std::string& name) {
     return name == "cpu" ? pe::make_cpu_backend(2) : pe::make_vulkan_backend(std::nullopt);
 }
 
+// The profiled run's two islands breed in two halves where the backend overlaps host and device (Vulkan).
+std::uint64_t breed_calls(const pe::Backend& backend, const pe::ga::Config& config) {
+    return std::uint64_t(config.max_generations) * (backend.breeds_apart_from_host() ? 2 : 1);
+}
+
 double sum(const pe::OpTimes& times, double pe::OpTime::*field) {
     double total = 0;
     for (const pe::OpTime& op : times.ops) total += op.*field;
@@ -55,7 +61,7 @@ TEST_P(Profile, CountsTheOpsTheRunMadeAndFitsTheirTimesInItsWallTime) {
 
     EXPECT_EQ(times.clock, GetParam() == "cpu" ? "host timer" : "device timestamps");
     EXPECT_EQ(times[Op::init].calls, config.oversample + 1u);
-    EXPECT_EQ(times[Op::breed].calls, config.max_generations);
+    EXPECT_EQ(times[Op::breed].calls, breed_calls(*backend, config));
     EXPECT_EQ(times[Op::migrate].calls, config.max_generations / config.islands.period);
     EXPECT_EQ(times[Op::evaluate].calls, 0u);
     EXPECT_GE(times[Op::transfer].calls, 1u);   // at least the result's best chromosomes
@@ -99,7 +105,7 @@ TEST(ProfileFallback, VulkanWithoutTimestampsTimesOnTheHostAndSaysSo) {
     pe::ga::run(*backend, pe::ga::benchmark_problem("sphere", 8), profiled_config());
     const pe::OpTimes times = backend->op_times();
     EXPECT_EQ(times.clock, "host timer (the compute queue family has no timestamps)");
-    EXPECT_EQ(times[Op::breed].calls, profiled_config().max_generations);
+    EXPECT_EQ(times[Op::breed].calls, breed_calls(*backend, profiled_config()));
     for (const pe::OpTime& op : times.ops) EXPECT_EQ(op.seconds, op.host_seconds);
 }
 

@@ -166,7 +166,7 @@ public:
 
     std::vector<float> read_genes(const Batch& batch) override {
         const TimedOp timed(ops_, Op::transfer);
-        return from_tile_order(batch.shape(), batch.layout(), static_cast<const CpuBatch&>(batch).genes);
+        return from_tile_order(batch.shape(), batch.layout(), as_cpu(batch).genes);
     }
 
     void evaluate(Batch& batch, std::span<float> costs) override {
@@ -215,11 +215,13 @@ public:
         slots_to_chromosome_major(batch.shape(), batch.layout(), as_cpu(batch).costs, costs);
     }
 
-    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
-               std::span<float> child_costs) override {
+    bool breeds_apart_from_host() const override { return false; }
+
+    // The whole breed, on the calling thread and the pool: nothing is left for complete_breed.
+    void submit_breed(Batch& batch, std::uint32_t, std::uint32_t generation, std::span<const ChildRecord> children,
+                      std::span<float> child_costs) override {
         const TimedOp timed(ops_, Op::breed);
-        CpuBatch& cpu = as_cpu(batch);
-        check_children(batch, children, child_costs);
+        CpuBatch& cpu = static_cast<CpuBatch&>(batch);
         check_ga_parameters(batch, cpu.ga);
         const std::vector<BredPair> pairs = pair_siblings(children);
         const std::vector<LaneGroup> groups = lane_groups(pairs);
@@ -245,6 +247,7 @@ public:
             child_costs[i] = cpu.costs[batch.layout().slot(children[i].population, children[i].chromosome)];
         }
     }
+    void complete_breed(Batch&, std::uint32_t) override {}
 
     void migrate(Batch& batch, std::span<const Migration> migrations) override {
         const TimedOp timed(ops_, Op::migrate);
@@ -276,7 +279,7 @@ public:
     std::vector<float> read_chromosomes(const Batch& batch,
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
         const TimedOp timed(ops_, Op::transfer);
-        const CpuBatch& cpu = static_cast<const CpuBatch&>(batch);
+        const CpuBatch& cpu = as_cpu(batch);
         const TileLayout& layout = batch.layout();
         std::vector<float> genes;
         genes.reserve(which.size() * layout.genes);
@@ -313,7 +316,14 @@ private:
         });
     }
 
-    static CpuBatch& as_cpu(Batch& batch) { return static_cast<CpuBatch&>(batch); }
+    static CpuBatch& as_cpu(Batch& batch) {
+        batch.check_no_breed_in_flight("cpu backend");
+        return static_cast<CpuBatch&>(batch);
+    }
+    static const CpuBatch& as_cpu(const Batch& batch) {
+        batch.check_no_breed_in_flight("cpu backend");
+        return static_cast<const CpuBatch&>(batch);
+    }
 
     template <typename CandidateOf>
     void initial_population(CpuBatch& batch, CandidateOf candidate_of, bool write) {

@@ -28,7 +28,11 @@ private:
 
 class TimedOp {
 public:
-    TimedOp(OpRecorder& recorder, Op op) : recorder_(recorder), op_(op), outer_(recorder.depth_++ == 0) {
+    // A continuation adds its time to the op's without counting another call: the wait of an op that was
+    // submitted in one call and finished in another (Backend::start_breed, finish_breed).
+    enum class Count { call, continuation };
+    TimedOp(OpRecorder& recorder, Op op, Count count = Count::call)
+        : recorder_(recorder), op_(op), outer_(recorder.depth_++ == 0), count_(count) {
         if (!outer_) return;
         host_start_ = std::chrono::steady_clock::now();
         if (recorder_.op_clock_) clock_start_ = recorder_.op_clock_();
@@ -39,7 +43,7 @@ public:
         if (!outer_) return;
         const double host = std::chrono::duration<double>(std::chrono::steady_clock::now() - host_start_).count();
         OpTime& time = recorder_.times_[op_];
-        ++time.calls;
+        if (count_ == Count::call) ++time.calls;
         time.host_seconds += host;
         time.seconds += recorder_.op_clock_ ? recorder_.op_clock_() - clock_start_ : host;
     }
@@ -50,6 +54,7 @@ private:
     OpRecorder& recorder_;
     Op op_;
     bool outer_;
+    Count count_;
     std::chrono::steady_clock::time_point host_start_{};
     double clock_start_ = 0;
 };

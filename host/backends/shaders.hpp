@@ -52,8 +52,9 @@ static_assert(sizeof(GaBreedPush) == 32, "ga_breed.comp's push block: two uvec2,
 // ga_breed.comp's Dispatch block: an indirect dispatch followed by what the shader reads.
 struct GaBreedDispatch {
     std::uint32_t workgroups[3];
-    std::uint32_t child_count;
+    std::uint32_t pair_count;
     std::uint32_t generation;
+    std::uint32_t first_pair;   // of the chunk's records: a breed's second half follows its first
 };
 inline constexpr std::uint32_t kBreedWorkgroupSize = 64;
 

@@ -28,6 +28,13 @@ std::uint64_t capped(const char* variable, std::uint64_t limit) {
     return std::min<std::uint64_t>(limit, std::strtoull(value, nullptr, 10));
 }
 
+// POPENGINE_VULKAN_NO_OVERLAP=1: the engine breeds each generation in one submission, waited for, instead of
+// two halves whose host work overlaps the device's; for measuring what the overlap gains.
+bool overlap_refused() {
+    const char* value = std::getenv("POPENGINE_VULKAN_NO_OVERLAP");
+    return value && *value && std::strcmp(value, "0") != 0;
+}
+
 // A buffer is indexed by 32-bit float indices in the shaders: at most 16 GiB.
 constexpr std::uint64_t kLargestIndexedBuffer = std::uint64_t(1) << 34;
 
@@ -87,12 +94,21 @@ public:
     vk::Buffer gene_ranges;
     vk::Buffer chosen;                          // write_initial_population's candidate per slot
     vk::Buffer children;                        // pair records (kPairRecordBytes), a region per chunk
-    vk::Buffer breed_dispatch;                  // a GaBreedDispatch per chunk, `dispatch_stride` apart
     std::vector<std::uint64_t> children_offset; // where each chunk's region starts, in 16-byte units
     std::uint64_t dispatch_stride = 0;
     std::map<std::uint32_t, std::unique_ptr<vk::Sequence>> score_sequences;   // by round
     std::unique_ptr<vk::Sequence> write_sequence;
-    std::unique_ptr<vk::Sequence> breed_sequence;
+
+    // Each half of a breed (Backend::start_breed) has its own dispatch counts and submission; both share
+    // `children`, half 1's records in each chunk's region following half 0's.
+    struct BreedHalf {
+        vk::Buffer dispatch;                      // a GaBreedDispatch per chunk, `dispatch_stride` apart
+        std::unique_ptr<vk::Sequence> sequence;
+        std::vector<std::uint32_t> pair_counts;   // per chunk, as submitted
+        std::vector<std::uint64_t> child_slots;   // where the submitted children's costs land
+        std::span<float> child_costs;             // and where they go
+    };
+    std::array<BreedHalf, 2> breed_halves;
 
     // Islands: migrants pass through `migrants` (genes then cost each); `moves` holds per chunk a gather region
     // and a scatter region of (slot, migrant) pairs, `move_dispatch` their counts.
@@ -159,7 +175,7 @@ public:
 
     std::vector<float> read_genes(const Batch& batch) override {
         const TimedOp timed(ops_, Op::transfer);
-        const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
+        const VulkanBatch& vb = as_vulkan(batch);
         std::vector<float> tiled(batch.layout().gene_floats());
         std::uint64_t first_tile = 0;
         for (std::size_t s = 0; s < vb.gene_segments.size(); ++s) {
@@ -235,10 +251,12 @@ public:
         }
         vb.children = vk::Buffer(context_, records * 16, vk::MemoryUse::upload);
         vb.dispatch_stride = round_up(sizeof(shaders::GaBreedDispatch), alignment);
-        vb.breed_dispatch = vk::Buffer(context_, vb.dispatch_stride * vb.plan.chunks.size(), vk::MemoryUse::upload);
+        for (VulkanBatch::BreedHalf& half : vb.breed_halves) {
+            half.dispatch = vk::Buffer(context_, vb.dispatch_stride * vb.plan.chunks.size(), vk::MemoryUse::upload);
+            half.sequence.reset();
+        }
         vb.score_sequences.clear();
         vb.write_sequence.reset();
-        vb.breed_sequence.reset();
     }
 
     void score_initial_candidates(Batch& batch, std::uint32_t round, std::span<float> costs) override {
@@ -266,20 +284,30 @@ public:
         slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
     }
 
-    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
-               std::span<float> child_costs) override {
+    bool breeds_apart_from_host() const override { return !overlap_refused_; }
+
+    void submit_breed(Batch& batch, std::uint32_t half_index, std::uint32_t generation,
+                      std::span<const ChildRecord> children, std::span<float> child_costs) override {
         const TimedOp timed(ops_, Op::breed);
-        VulkanBatch& vb = ga_batch(batch);
-        check_children(batch, children, child_costs);
+        auto& vb = static_cast<VulkanBatch&>(batch);
+        check_ga_parameters(batch, vb.ga);
         check_population_fits_buffer(vb);
-        write_pair_records(vb, pair_siblings(children), generation);
-        if (!vb.breed_sequence) vb.breed_sequence = record_breed(vb);
-        vb.breed_sequence->run();
+        VulkanBatch::BreedHalf& half = vb.breed_halves[half_index];
+        write_pair_records(vb, pair_siblings(children), generation, half_index);
+        if (!half.sequence) half.sequence = record_breed(vb, half);
+        half.child_slots.clear();
+        for (const ChildRecord& child : children) half.child_slots.push_back(batch.layout().slot(child.population, child.chromosome));
+        half.child_costs = child_costs;
+        half.sequence->submit();
+    }
+
+    void complete_breed(Batch& batch, std::uint32_t half_index) override {
+        const TimedOp timed(ops_, Op::breed, TimedOp::Count::continuation);
+        auto& vb = static_cast<VulkanBatch&>(batch);
+        VulkanBatch::BreedHalf& half = vb.breed_halves[half_index];
+        half.sequence->wait();
         const float* costs = mapped_costs(vb).data();
-        const TileLayout& layout = batch.layout();
-        for (std::size_t i = 0; i < children.size(); ++i) {
-            child_costs[i] = costs[layout.slot(children[i].population, children[i].chromosome)];
-        }
+        for (std::size_t i = 0; i < half.child_slots.size(); ++i) half.child_costs[i] = costs[half.child_slots[i]];
     }
 
     void migrate(Batch& batch, std::span<const Migration> migrations) override {
@@ -323,7 +351,7 @@ public:
                                         std::span<const std::pair<std::uint32_t, std::uint32_t>> which) override {
         const TimedOp timed(ops_, Op::transfer);
         for (auto [p, c] : which) check_chromosome(batch, p, c);
-        const VulkanBatch& vb = static_cast<const VulkanBatch&>(batch);
+        const VulkanBatch& vb = as_vulkan(batch);
         if (which.empty()) return {};
         if (vb.gene_segments.front().mapped()) return read_mapped_chromosomes(vb, which);
         // Made non-const by create_batch; the gather changes only the migrant buffers, which hold nothing between
@@ -347,7 +375,14 @@ public:
     }
 
 private:
-    static VulkanBatch& as_vulkan(Batch& batch) { return static_cast<VulkanBatch&>(batch); }
+    static VulkanBatch& as_vulkan(Batch& batch) {
+        batch.check_no_breed_in_flight("vulkan backend");
+        return static_cast<VulkanBatch&>(batch);
+    }
+    static const VulkanBatch& as_vulkan(const Batch& batch) {
+        batch.check_no_breed_in_flight("vulkan backend");
+        return static_cast<const VulkanBatch&>(batch);
+    }
 
     // Ops on device time where the queue has timestamps; else on the host timer, which the clock's name says.
     static OpRecorder op_recorder(const vk::Context& context) {
@@ -539,11 +574,18 @@ private:
 
     // Each pair goes to the chunk that holds its first child (a chunk has a record for each of its slots), its
     // slots relative to the segment (buffer) that holds its population; then each chunk's dispatch counts.
-    void write_pair_records(VulkanBatch& batch, const std::vector<BredPair>& pairs, std::uint32_t generation) {
+    // Half 1's records follow half 0's in each chunk's region: their pairs have distinct first children in it,
+    // so both fit its record a slot.
+    void write_pair_records(VulkanBatch& batch, const std::vector<BredPair>& pairs, std::uint32_t generation,
+                            std::uint32_t half_index) {
         const TileLayout& layout = batch.layout();
         const std::vector<TileChunk>& chunks = batch.plan.chunks;
         auto* records = static_cast<std::uint32_t*>(batch.children.mapped());
-        std::vector<std::uint32_t> counts(chunks.size(), 0);
+        VulkanBatch::BreedHalf& half = batch.breed_halves[half_index];
+        const std::vector<std::uint32_t> first =
+            half_index == 0 ? std::vector<std::uint32_t>(chunks.size(), 0) : batch.breed_halves[0].pair_counts;
+        std::vector<std::uint32_t>& counts = half.pair_counts;
+        counts.assign(chunks.size(), 0);
         for (const BredPair& pair : pairs) {
             const std::uint64_t tile = layout.slot(pair.population, pair.first_child) / layout.tile_width;
             const auto k = std::size_t(std::upper_bound(chunks.begin(), chunks.end(), tile,
@@ -551,7 +593,8 @@ private:
                                        chunks.begin() - 1);
             const std::uint64_t segment_slot = (chunks[k].first_tile - chunks[k].first_tile_in_segment) * layout.tile_width;
             auto slot = [&](std::uint32_t c) { return std::uint32_t(layout.slot(pair.population, c) - segment_slot); };
-            std::uint32_t* record = records + (batch.children_offset[k] * 16 + std::uint64_t(counts[k]++) * kPairRecordBytes) / 4;
+            std::uint32_t* record =
+                records + (batch.children_offset[k] * 16 + std::uint64_t(first[k] + counts[k]++) * kPairRecordBytes) / 4;
             record[0] = slot(pair.first_child);
             record[1] = slot(pair.second_child);
             record[2] = slot(pair.father);
@@ -560,17 +603,18 @@ private:
             record[5] = (pair.write_first ? 1u : 0u) | (pair.write_second ? 2u : 0u);
             record[6] = record[7] = 0;
         }
-        auto* dispatch = static_cast<std::uint8_t*>(batch.breed_dispatch.mapped());
+        auto* dispatch = static_cast<std::uint8_t*>(half.dispatch.mapped());
         for (std::size_t k = 0; k < chunks.size(); ++k) {
             const shaders::GaBreedDispatch dispatch_counts{
-                {(counts[k] + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, counts[k], generation};
+                {(counts[k] + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, counts[k],
+                generation, first[k]};
             std::memcpy(dispatch + k * batch.dispatch_stride, &dispatch_counts, sizeof(dispatch_counts));
         }
         batch.children.flush();
-        batch.breed_dispatch.flush();
+        half.dispatch.flush();
     }
 
-    std::unique_ptr<vk::Sequence> record_breed(const VulkanBatch& batch) {
+    std::unique_ptr<vk::Sequence> record_breed(const VulkanBatch& batch, const VulkanBatch::BreedHalf& half) {
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
             shaders_of(batch).breed, {layout.tile_width, layout.genes, batch.targets().transforms,
@@ -592,9 +636,9 @@ private:
                 {&batch.children, batch.children_offset[k] * 16, capacity * 16},
                 {&batch.ga_settings},
                 {&batch.mutation_skips},
-                {&batch.breed_dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)},
+                {&half.dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)},
                 {&batch.gene_ranges}};
-            sequence->dispatch_indirect(pipeline, bindings, &push, batch.breed_dispatch, k * batch.dispatch_stride);
+            sequence->dispatch_indirect(pipeline, bindings, &push, half.dispatch, k * batch.dispatch_stride);
         }
         return sequence;
     }
@@ -633,6 +677,7 @@ private:
     vk::Context context_;
     OpRecorder ops_ = op_recorder(context_);
     ThreadPool host_threads_;
+    const bool overlap_refused_ = overlap_refused();
     std::map<const ProblemKernels*, shaders::ProblemShaders> problem_shaders_;
 };
 

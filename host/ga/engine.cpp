@@ -378,15 +378,14 @@ void Engine::step() {
     if (checkpoint_due()) checkpoint(config_.checkpoint_path);
 }
 
-// The children of every running population this generation, into children_: its dropped slots, each pair's
-// two siblings from the pairing's draws.
-void Engine::pair(const std::vector<std::uint32_t>& running) {
+// The children of the running populations running[begin, end) this generation, into their places in children_:
+// their dropped slots, each pair's two siblings from the pairing's draws.
+void Engine::pair(const std::vector<std::uint32_t>& running, std::size_t begin, std::size_t end) {
     const std::uint32_t kept = config_.kept();
     const std::uint32_t per_population = config_.children();
-    children_.resize(running.size() * per_population);
-    backend_.threads().parallel_for(running.size(), [&](std::uint64_t begin, std::uint64_t end) {
+    backend_.threads().parallel_for(end - begin, [&](std::uint64_t first, std::uint64_t last) {
         std::vector<float> kept_costs(kept);
-        for (std::uint64_t r = begin; r < end; ++r) {
+        for (std::uint64_t r = begin + first; r < begin + last; ++r) {
             const std::uint32_t p = running[r];
             const PopulationState& state = states_[p];
             for (std::uint32_t i = 0; i < kept; ++i) kept_costs[i] = state.costs[state.order[i]];
@@ -401,16 +400,35 @@ void Engine::pair(const std::vector<std::uint32_t>& running) {
     });
 }
 
-// Pairs, breeds and costs the children of every running population, then sorts each population again.
+// Pairs, breeds and costs the children of every running population, then sorts each population again. Where
+// the backend breeds apart from the host, in two halves of the populations: the host pairs the second half
+// while the device breeds the first, and ranks the first while the device breeds the second. Populations are
+// independent, so the halves change no result.
 void Engine::breed(const std::vector<std::uint32_t>& running) {
-    pair(running);
+    const std::size_t per_population = config_.children();
+    children_.resize(running.size() * per_population);
     child_costs_.resize(children_.size());
-    if (!children_.empty()) backend_.breed(*batch_, generation_, children_, child_costs_);
+    const std::size_t halves = backend_.breeds_apart_from_host() && running.size() >= 2 ? 2 : 1;
+    const std::size_t bounds[3] = {0, halves == 2 ? running.size() / 2 : running.size(), running.size()};
+    const auto children_of = [&](std::size_t h) {
+        return std::span(children_).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
+    };
+    const auto costs_of = [&](std::size_t h) {
+        return std::span(child_costs_).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
+    };
+    for (std::size_t h = 0; h < halves; ++h) {
+        pair(running, bounds[h], bounds[h + 1]);
+        if (!running.empty()) backend_.start_breed(*batch_, std::uint32_t(h), generation_, children_of(h), costs_of(h));
+    }
+    for (std::size_t h = 0; h < halves; ++h) {
+        if (!running.empty()) backend_.finish_breed(*batch_, std::uint32_t(h));
+        for_each_population(backend_.threads(), bounds[h + 1] - bounds[h], [&](std::size_t i, ThreadPool* sort_pool) {
+            take_children(running, bounds[h] + i, sort_pool);
+        });
+    }
     totals_.evaluations += children_.size();
     totals_.bytes_to_backend += children_.size() * kChildRecordBytes;
     totals_.bytes_from_backend += children_.size() * 4;
-    for_each_population(backend_.threads(), running.size(),
-                        [&](std::size_t r, ThreadPool* sort_pool) { take_children(running, r, sort_pool); });
 }
 
 // The r-th running population takes its children's costs and is ranked again.

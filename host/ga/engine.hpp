@@ -16,7 +16,9 @@
 //     record every population's best cost
 //
 // One generation g = step(), g = 1 .. MI:
-//     for each population p still running:                          (all of them at once, threaded / on device)
+//     for each population p still running:                          (all of them at once, threaded / on device;
+//                                                                   Vulkan: two halves, the host pairing and
+//                                                                   ranking one while the device breeds the other)
 //         Nk = round(keep x N) survivors: the best Nk of the sorted order; the other N - Nk slots take children
 //         pairs = choose_pairs(pairing, survivors' costs, ceil((N - Nk) / 2), tournament size,
 //                              Philox(seed, stream p, g, PURPOSE_PAIRING))
@@ -130,7 +132,7 @@ private:
     std::vector<std::uint32_t> running_populations() const;
     void breed(const std::vector<std::uint32_t>& running);
     void take_children(const std::vector<std::uint32_t>& running, std::size_t r, ThreadPool* sort_pool);
-    void pair(const std::vector<std::uint32_t>& running);
+    void pair(const std::vector<std::uint32_t>& running, std::size_t begin, std::size_t end);
     MigrationPlan plan_migration() const;
     void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
                           std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs);

@@ -417,8 +417,6 @@ Context::Context(Options options)
         VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
         pool_info.queueFamilyIndex = queue_family_;
         check(fn_.vkCreateCommandPool(device_, &pool_info, nullptr, &command_pool_), "vkCreateCommandPool");
-        VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-        check(fn_.vkCreateFence(device_, &fence_info, nullptr, &fence_), "vkCreateFence");
         pipeline_cache_ = std::make_unique<PipelineCache>(fn_, device_, info_.pipeline_cache_key);
     } catch (...) {
         destroy();
@@ -439,7 +437,6 @@ void Context::destroy() {
             fn_.vkDestroyDescriptorSetLayout(device_, p.set_layout, nullptr);
         }
         pipelines_.clear();
-        if (fence_) fn_.vkDestroyFence(device_, fence_, nullptr);
         if (command_pool_) fn_.vkDestroyCommandPool(device_, command_pool_, nullptr);
         fn_.vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;
@@ -540,21 +537,6 @@ const Pipeline& Context::pipeline(const Shader& shader, const std::vector<std::u
                     result_name(result), result);
     }
     return pipelines_.emplace(std::move(key), p).first->second;
-}
-
-void Context::submit_and_wait(VkCommandBuffer commands) {
-    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    submit.commandBufferCount = 1;
-    submit.pCommandBuffers = &commands;
-    check(fn_.vkQueueSubmit(queue_, 1, &submit, fence_), "vkQueueSubmit");
-    VkResult waited = fn_.vkWaitForFences(device_, 1, &fence_, VK_TRUE, kFenceTimeoutNs);
-    if (waited == VK_TIMEOUT) {
-        throw Error("Vulkan: the device did not finish a submission within 600 s (hung device)", VK_TIMEOUT);
-    }
-    check(waited, "vkWaitForFences");
-    check(fn_.vkResetFences(device_, 1, &fence_), "vkResetFences");
-    // After the reset, so that the injected fault leaves every Vulkan object valid.
-    if (device_lost_injected()) check(VK_ERROR_DEVICE_LOST, "vkWaitForFences");
 }
 
 void Context::upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDeviceSize bytes) {
@@ -682,6 +664,8 @@ Sequence::Sequence(Context& context) : context_(context) {
     check(fn.vkAllocateCommandBuffers(context.device(), &allocate, &commands_), "vkAllocateCommandBuffers");
     VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     check(fn.vkBeginCommandBuffer(commands_, &begin), "vkBeginCommandBuffer");
+    VkFenceCreateInfo fence{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    check(fn.vkCreateFence(context.device(), &fence, nullptr, &fence_), "vkCreateFence");
     if (context.device_info().timestamps) {
         VkQueryPoolCreateInfo pool{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         pool.queryType = VK_QUERY_TYPE_TIMESTAMP;
@@ -694,7 +678,10 @@ Sequence::Sequence(Context& context) : context_(context) {
 
 Sequence::~Sequence() {
     const Functions& fn = context_.fn();
+    // A command buffer is freed only once the device is done with it; a failed wait has nothing left to report.
+    if (pending_) fn.vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, kFenceTimeoutNs);
     if (recording_) fn.vkEndCommandBuffer(commands_);
+    fn.vkDestroyFence(context_.device(), fence_, nullptr);
     if (timestamps_) fn.vkDestroyQueryPool(context_.device(), timestamps_, nullptr);
     fn.vkFreeCommandBuffers(context_.device(), context_.command_pool(), 1, &commands_);
 }
@@ -766,8 +753,9 @@ Sequence& Sequence::copy(const Buffer& source, VkDeviceSize source_offset, const
     return *this;
 }
 
-void Sequence::run() {
+void Sequence::submit() {
     const Functions& fn = context_.fn();
+    if (pending_) throw Error("Vulkan: a Sequence was submitted again before its last submission was waited for");
     if (recording_) {
         // The host reads results after the fence: make every write of the recording visible to it.
         VkMemoryBarrier to_host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
@@ -779,7 +767,25 @@ void Sequence::run() {
         check(fn.vkEndCommandBuffer(commands_), "vkEndCommandBuffer");
         recording_ = false;
     }
-    context_.submit_and_wait(commands_);
+    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    submit.commandBufferCount = 1;
+    submit.pCommandBuffers = &commands_;
+    check(fn.vkQueueSubmit(context_.queue(), 1, &submit, fence_), "vkQueueSubmit");
+    pending_ = true;
+}
+
+void Sequence::wait() {
+    if (!pending_) throw Error("Vulkan: wait() on a Sequence that was not submitted");
+    const Functions& fn = context_.fn();
+    const VkResult waited = fn.vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, kFenceTimeoutNs);
+    pending_ = false;   // waited for, whatever the answer: a lost or hung device is not waited for twice
+    if (waited == VK_TIMEOUT) {
+        throw Error("Vulkan: the device did not finish a submission within 600 s (hung device)", VK_TIMEOUT);
+    }
+    check(waited, "vkWaitForFences");
+    check(fn.vkResetFences(context_.device(), 1, &fence_), "vkResetFences");
+    // After the reset, so that the injected fault leaves every Vulkan object valid.
+    if (device_lost_injected()) check(VK_ERROR_DEVICE_LOST, "vkWaitForFences");
     ran_ = true;
     // After the fence the results are available: reading them waits for nothing.
     if (const std::optional<double> ns = last_run_device_ns()) context_.device_ns_ += *ns;

@@ -182,9 +182,6 @@ public:
     void upload(Buffer& buffer, VkDeviceSize offset, const void* data, VkDeviceSize bytes);
     void download(const Buffer& buffer, VkDeviceSize offset, void* data, VkDeviceSize bytes);
 
-    // Waits for a submitted command buffer; a lost device or a timeout becomes an Error.
-    void submit_and_wait(VkCommandBuffer commands);
-
 private:
     void destroy();
 
@@ -196,7 +193,6 @@ private:
     VkQueue queue_ = VK_NULL_HANDLE;
     std::uint32_t queue_family_ = 0;
     VkCommandPool command_pool_ = VK_NULL_HANDLE;
-    VkFence fence_ = VK_NULL_HANDLE;
     VkPhysicalDeviceMemoryProperties memory_{};
     DeviceInfo info_;
     bool validation_ = false;
@@ -207,7 +203,8 @@ private:
     std::unique_ptr<PipelineCache> pipeline_cache_;
 };
 
-// Dispatches and barriers recorded once into one command buffer, submitted with one fence wait per run().
+// Dispatches and barriers recorded once into one command buffer, submitted as often as needed: run() submits and
+// waits; submit() returns at once, so that the host works while the device runs, and wait() then waits for it.
 class Sequence {
 public:
     explicit Sequence(Context& context);
@@ -225,8 +222,15 @@ public:
     Sequence& barrier();
     Sequence& copy(const Buffer& source, VkDeviceSize source_offset, const Buffer& destination,
                    VkDeviceSize destination_offset, VkDeviceSize bytes);
-    // Ends the recording on first use; submits and waits; adds its device time to the Context's.
-    void run();
+    // Ends the recording on first use and submits it, without waiting; Error if the last submission was not waited for.
+    void submit();
+    // Waits for the submission; adds its device time to the Context's. A lost device or a timeout becomes an Error.
+    void wait();
+    bool pending() const { return pending_; }
+    void run() {
+        submit();
+        wait();
+    }
     // Device time of the last run(), from timestamps around the recording; nullopt where the device has none.
     std::optional<double> last_run_device_ns() const;
 
@@ -236,7 +240,9 @@ private:
     Context& context_;
     VkCommandBuffer commands_ = VK_NULL_HANDLE;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
+    VkFence fence_ = VK_NULL_HANDLE;
     bool recording_ = true;
+    bool pending_ = false;
     bool ran_ = false;
 };
 
