@@ -10,7 +10,7 @@
 #include "layout.h"
 #include "ga.h"
 
-layout(local_size_x = 64) in;
+layout(local_size_x_id = 5) in;                   // pairs to a workgroup: the host's breed_workgroup_for
 layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;

@@ -56,7 +56,6 @@ struct GaBreedDispatch {
     std::uint32_t generation;
     std::uint32_t first_pair;   // of the chunk's records: a breed's second half follows its first
 };
-inline constexpr std::uint32_t kBreedWorkgroupSize = 64;
 
 // ga_migrate.comp's Dispatch block.
 struct GaMigrateDispatch {

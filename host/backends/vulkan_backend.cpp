@@ -54,11 +54,17 @@ std::uint32_t tile_width_for(const BatchShape& shape, const vk::DeviceInfo& info
     return std::min(std::clamp<std::uint32_t>(info.subgroup_size, 8, 64), TileLayout::of(shape).tile_width);
 }
 
+// Pairs to a breed workgroup. On a CPU device (lavapipe runs a workgroup on one thread, 8 lanes at a time) small
+// workgroups spread a small generation over the cores: the paper's single run (160 pairs a generation) took
+// 27 ms of breed device time in 16-pair workgroups (8 and 32 alike) against 33 ms in 64-pair ones, and N = 10^5
+// the same in both (2026-12-16). On a GPU, 64 invocations fill two warps or one wavefront.
+std::uint32_t breed_workgroup_for(const vk::DeviceInfo& info) { return info.type == VK_PHYSICAL_DEVICE_TYPE_CPU ? 16 : 64; }
+
 class VulkanBatch final : public Batch {
 public:
     VulkanBatch(vk::Context& context, const BatchShape& shape, Targets targets_in)
         : Batch(shape, std::move(targets_in), tile_width_for(shape, context.device_info())),
-          limits(tile_limits(context.device_info())) {
+          limits(tile_limits(context.device_info())), breed_workgroup(breed_workgroup_for(context.device_info())) {
         plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()}, limits, layout().tiles_per_population);
         for (std::uint64_t tiles : plan.segment_tiles) gene_segments.emplace_back(context, tiles * gene_tile_bytes(), vk::MemoryUse::device);
         costs = vk::Buffer(context, layout().slots() * 4, vk::MemoryUse::readback);
@@ -80,6 +86,7 @@ public:
     }
 
     DeviceLimitsForTiles limits;   // as the plan saw them
+    std::uint32_t breed_workgroup;
     TilePlan plan;
     std::vector<vk::Buffer> gene_segments;
     vk::Buffer costs;
@@ -606,7 +613,7 @@ private:
         auto* dispatch = static_cast<std::uint8_t*>(half.dispatch.mapped());
         for (std::size_t k = 0; k < chunks.size(); ++k) {
             const shaders::GaBreedDispatch dispatch_counts{
-                {(counts[k] + shaders::kBreedWorkgroupSize - 1) / shaders::kBreedWorkgroupSize, 1, 1}, counts[k],
+                {(counts[k] + batch.breed_workgroup - 1) / batch.breed_workgroup, 1, 1}, counts[k],
                 generation, first[k]};
             std::memcpy(dispatch + k * batch.dispatch_stride, &dispatch_counts, sizeof(dispatch_counts));
         }
@@ -618,7 +625,8 @@ private:
         const TileLayout& layout = batch.layout();
         const vk::Pipeline& pipeline = context_.pipeline(
             shaders_of(batch).breed, {layout.tile_width, layout.genes, batch.targets().transforms,
-                                static_cast<std::uint32_t>(batch.targets().cost), batch.targets().row_stride()});
+                                static_cast<std::uint32_t>(batch.targets().cost), batch.targets().row_stride(),
+                                batch.breed_workgroup});
         auto sequence = std::make_unique<vk::Sequence>(context_);
         for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
             const TileChunk& chunk = batch.plan.chunks[k];
