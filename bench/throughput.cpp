@@ -111,16 +111,18 @@ int run(int repeats, bool quick) {
         row("plain C++ loop (1 thread)", plain);
     }
     std::cout << "\n| the paper's clustered layout: 25 populations x N = 320, G = 6 | loop evaluations/s | cores used |\n|---|---|---|\n";
-    // Vulkan breeds many populations in two halves, the host pairing and ranking one while the device breeds
-    // the other; beside it the same backend with one submission a generation, waited for.
-    std::vector<std::pair<std::string, Backend*>> clustered;
-    for (auto& backend : backends) clustered.push_back({"popengine " + backend->name(), backend.get()});
-    std::unique_ptr<Backend> serial_vulkan;
+    // Vulkan in one submission a generation (lavapipe's default) and in two halves, the host pairing and ranking
+    // one while the device breeds the other (a GPU's).
+    std::vector<std::pair<std::string, Backend*>> clustered{{"popengine cpu", backends[0].get()}};
+    std::vector<std::unique_ptr<Backend>> vulkan_choices;
     if (backends.size() > 1) {
-        setenv("POPENGINE_VULKAN_NO_OVERLAP", "1", 1);
-        serial_vulkan = make_vulkan_backend(std::nullopt);
-        unsetenv("POPENGINE_VULKAN_NO_OVERLAP");
-        clustered.push_back({"popengine vulkan, one submission a generation (no overlap)", serial_vulkan.get()});
+        for (const char* overlap : {"0", "1"}) {
+            setenv("POPENGINE_VULKAN_OVERLAP", overlap, 1);
+            vulkan_choices.push_back(make_vulkan_backend(std::nullopt));
+            unsetenv("POPENGINE_VULKAN_OVERLAP");
+        }
+        clustered.push_back({"popengine vulkan, one submission a generation", vulkan_choices[0].get()});
+        clustered.push_back({"popengine vulkan, two halves overlapping host and device", vulkan_choices[1].get()});
     }
     for (auto& [engine, backend] : clustered) {
         ga::Config config = throughput_config(320, 200);

@@ -193,8 +193,9 @@ public:
     void start_breed(Batch& batch, std::uint32_t half, std::uint32_t generation, std::span<const ChildRecord> children,
                      std::span<float> child_costs);
     void finish_breed(Batch& batch, std::uint32_t half);
-    // True where start_breed returns before the children are bred (Vulkan, unless POPENGINE_VULKAN_NO_OVERLAP=1):
-    // only there is a breed in two halves worth its second submission.
+    // True where breeding in two halves is worth its second submission: start_breed returns before the children
+    // are bred and the device is not the host's own cores (Vulkan on a GPU; POPENGINE_VULKAN_OVERLAP=1 or 0
+    // decides instead).
     virtual bool breeds_apart_from_host() const = 0;
     // Islands: copies every migration's source over its destination inside the backend, every source read
     // before any destination is written.

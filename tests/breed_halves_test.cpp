@@ -1,6 +1,7 @@
 // A generation bred in two halves (Backend::start_breed / finish_breed), so that the host pairs and ranks one half
 // while the device breeds the other: the order rules on both backends, the engine's results with and without
-// the overlap (POPENGINE_VULKAN_NO_OVERLAP), and the Sequence's submit / wait underneath.
+// the overlap (POPENGINE_VULKAN_OVERLAP: on lavapipe the engine breeds in one submission unless it is set), and
+// the Sequence's submit / wait underneath.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -107,24 +108,31 @@ pe::ga::Config islands_config() {
     return config;
 }
 
-struct NoOverlap {
-    NoOverlap() { setenv("POPENGINE_VULKAN_NO_OVERLAP", "1", 1); }
-    ~NoOverlap() { unsetenv("POPENGINE_VULKAN_NO_OVERLAP"); }
-};
+// A Vulkan backend made with POPENGINE_VULKAN_OVERLAP set to `value`.
+std::unique_ptr<pe::Backend> vulkan_with_overlap(const char* value) {
+    setenv("POPENGINE_VULKAN_OVERLAP", value, 1);
+    auto backend = pe::make_vulkan_backend(std::nullopt);
+    unsetenv("POPENGINE_VULKAN_OVERLAP");
+    return backend;
+}
 
-// The engine on Vulkan breeds in two halves (two breed calls a generation) and gets, bit for bit, what it gets
-// in one submission a generation, with islands migrating between the generations.
+// lavapipe is a CPU device: by default one submission a generation; with the variable set, two halves.
+TEST(BreedHalves, OnlyAGpuOverlapsUnlessTheVariableSaysSo) {
+    auto chosen = pe::make_vulkan_backend(std::nullopt);
+    const std::string device = chosen->device_description();
+    EXPECT_EQ(chosen->breeds_apart_from_host(), device.find("(CPU,") == std::string::npos) << device;
+    EXPECT_TRUE(vulkan_with_overlap("1")->breeds_apart_from_host());
+    EXPECT_FALSE(vulkan_with_overlap("0")->breeds_apart_from_host());
+    EXPECT_FALSE(pe::make_cpu_backend(0)->breeds_apart_from_host());
+}
+
+// The engine in two halves (two breed calls a generation) gets, bit for bit, what it gets in one submission a
+// generation, with islands migrating between the generations.
 TEST(BreedHalves, TheEngineGetsTheSameRunWithAndWithoutTheOverlap) {
     const pe::ga::Problem problem = pe::ga::benchmark_problem("rastrigin", 10);
-    auto overlapped = pe::make_vulkan_backend(std::nullopt);
-    ASSERT_TRUE(overlapped->breeds_apart_from_host());
+    auto overlapped = vulkan_with_overlap("1");
+    auto serial = vulkan_with_overlap("0");
     const pe::ga::Result with = pe::ga::run(*overlapped, problem, islands_config());
-    std::unique_ptr<pe::Backend> serial;
-    {
-        const NoOverlap seam;
-        serial = pe::make_vulkan_backend(std::nullopt);
-    }
-    ASSERT_FALSE(serial->breeds_apart_from_host());
     const pe::ga::Result without = pe::ga::run(*serial, problem, islands_config());
     EXPECT_EQ(overlapped->op_times()[pe::Op::breed].calls, 2u * islands_config().max_generations);
     EXPECT_EQ(serial->op_times()[pe::Op::breed].calls, islands_config().max_generations);

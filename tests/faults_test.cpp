@@ -163,9 +163,8 @@ TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
 // generation (written every 2), and resuming from it ends exactly where the uninterrupted run ends.
 TEST_F(Faults, LostDeviceExitsFourAndKeepsTheLastCheckpoint) {
     const std::string ga = kSmallGa + "--backend vulkan --mi 8 --checkpoint-every 2 ";
-    // Submissions on lavapipe: 2 initial rounds, 1 initial write, then 2 per generation (its two halves):
-    // generation 5 is lost.
-    const Outcome lost = cli("POPENGINE_INJECT_DEVICE_LOST_AFTER=11",
+    // Submissions on lavapipe: 2 initial rounds, 1 initial write, then 1 per generation: generation 5 is lost.
+    const Outcome lost = cli("POPENGINE_INJECT_DEVICE_LOST_AFTER=7",
                              ga + "--checkpoint " + path("run.ckpt") + " --out " + path("lost.json"));
     EXPECT_EQ(lost.exit_code, 4);
     EXPECT_NE(lost.err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << lost.err;

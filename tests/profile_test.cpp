@@ -36,7 +36,8 @@ std::unique_ptr<pe::Backend> backend_named(const std::string& name) {
     return name == "cpu" ? pe::make_cpu_backend(2) : pe::make_vulkan_backend(std::nullopt);
 }
 
-// The profiled run's two islands breed in two halves where the backend overlaps host and device (Vulkan).
+// The profiled run's two islands breed in two halves where the backend overlaps host and device (Vulkan on a
+// GPU).
 std::uint64_t breed_calls(const pe::Backend& backend, const pe::ga::Config& config) {
     return std::uint64_t(config.max_generations) * (backend.breeds_apart_from_host() ? 2 : 1);
 }

@@ -28,11 +28,15 @@ std::uint64_t capped(const char* variable, std::uint64_t limit) {
     return std::min<std::uint64_t>(limit, std::strtoull(value, nullptr, 10));
 }
 
-// POPENGINE_VULKAN_NO_OVERLAP=1: the engine breeds each generation in one submission, waited for, instead of
-// two halves whose host work overlaps the device's; for measuring what the overlap gains.
-bool overlap_refused() {
-    const char* value = std::getenv("POPENGINE_VULKAN_NO_OVERLAP");
-    return value && *value && std::strcmp(value, "0") != 0;
+// Whether the engine breeds a generation in two halves, the host's work for one overlapping the device's for the
+// other: on a GPU. On a CPU device the "device" is the host's own cores, and two submissions cost more than
+// they hide: lavapipe's clustered 25 x 320 x 200 generations took 0.36 s in halves against 0.31 s in one
+// submission a generation (medians of 4, 2026-12-16, 2 cores). POPENGINE_VULKAN_OVERLAP=1 or 0 decides instead (the tests
+// run the halves on lavapipe; benchmarks compare both).
+bool overlaps_host_and_device(const vk::DeviceInfo& info) {
+    const char* value = std::getenv("POPENGINE_VULKAN_OVERLAP");
+    if (value && *value) return std::strcmp(value, "0") != 0;
+    return info.type != VK_PHYSICAL_DEVICE_TYPE_CPU;
 }
 
 // A buffer is indexed by 32-bit float indices in the shaders: at most 16 GiB.
@@ -291,7 +295,7 @@ public:
         slots_to_chromosome_major(batch.shape(), batch.layout(), mapped_costs(vb), costs);
     }
 
-    bool breeds_apart_from_host() const override { return !overlap_refused_; }
+    bool breeds_apart_from_host() const override { return overlaps_; }
 
     void submit_breed(Batch& batch, std::uint32_t half_index, std::uint32_t generation,
                       std::span<const ChildRecord> children, std::span<float> child_costs) override {
@@ -685,7 +689,7 @@ private:
     vk::Context context_;
     OpRecorder ops_ = op_recorder(context_);
     ThreadPool host_threads_;
-    const bool overlap_refused_ = overlap_refused();
+    const bool overlaps_ = overlaps_host_and_device(context_.device_info());
     std::map<const ProblemKernels*, shaders::ProblemShaders> problem_shaders_;
 };
 
