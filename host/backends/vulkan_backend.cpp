@@ -31,8 +31,8 @@ std::uint64_t capped(const char* variable, std::uint64_t limit) {
 // Whether the engine breeds a generation in two halves, the host's work for one overlapping the device's for the
 // other: on a GPU. On a CPU device the "device" is the host's own cores, and two submissions cost more than
 // they hide: lavapipe's clustered 25 x 320 x 200 generations took 0.36 s in halves against 0.31 s in one
-// submission a generation (medians of 4, 2026-12-16, 2 cores). POPENGINE_VULKAN_OVERLAP=1 or 0 decides instead (the tests
-// run the halves on lavapipe; benchmarks compare both).
+// submission a generation (medians of 4, 2026-12-16, 2 cores). POPENGINE_VULKAN_OVERLAP=1 or 0 decides
+// instead (the tests run the halves on lavapipe; benchmarks compare both).
 bool overlaps_host_and_device(const vk::DeviceInfo& info) {
     const char* value = std::getenv("POPENGINE_VULKAN_OVERLAP");
     if (value && *value) return std::strcmp(value, "0") != 0;
