@@ -32,8 +32,13 @@ pe::ga::Config profiled_config() {
     return config;
 }
 
+// "vulkan_halves": Vulkan breeding in two halves, as on a GPU (lavapipe's default is one submission).
 std::unique_ptr<pe::Backend> backend_named(const std::string& name) {
-    return name == "cpu" ? pe::make_cpu_backend(2) : pe::make_vulkan_backend(std::nullopt);
+    if (name == "cpu") return pe::make_cpu_backend(2);
+    if (name == "vulkan_halves") setenv("POPENGINE_VULKAN_OVERLAP", "1", 1);
+    auto backend = pe::make_vulkan_backend(std::nullopt);
+    unsetenv("POPENGINE_VULKAN_OVERLAP");
+    return backend;
 }
 
 // The profiled run's two islands breed in two halves where the backend overlaps host and device (Vulkan on a
@@ -61,6 +66,7 @@ TEST_P(Profile, CountsTheOpsTheRunMadeAndFitsTheirTimesInItsWallTime) {
     const pe::OpTimes times = backend->op_times();
 
     EXPECT_EQ(times.clock, GetParam() == "cpu" ? "host timer" : "device timestamps");
+    if (GetParam() == "vulkan_halves") ASSERT_TRUE(backend->breeds_apart_from_host());
     EXPECT_EQ(times[Op::init].calls, config.oversample + 1u);
     EXPECT_EQ(times[Op::breed].calls, breed_calls(*backend, config));
     EXPECT_EQ(times[Op::migrate].calls, config.max_generations / config.islands.period);
@@ -74,8 +80,11 @@ TEST_P(Profile, CountsTheOpsTheRunMadeAndFitsTheirTimesInItsWallTime) {
         SCOPED_TRACE(pe::to_string(Op(i)));
         EXPECT_GE(op.seconds, 0.0);
         EXPECT_GE(op.host_seconds, 0.0);
-        // The device runs an op's work between its submission and its fence, inside the host's call.
-        EXPECT_LE(op.seconds, op.host_seconds + kSlackSeconds);
+        // The device runs an op's work between its submission and its fence, inside the host's call; but a
+        // breed in halves runs while the host pairs and ranks, outside the breed calls.
+        if (!(Op(i) == Op::breed && backend->breeds_apart_from_host())) {
+            EXPECT_LE(op.seconds, op.host_seconds + kSlackSeconds);
+        }
     }
     EXPECT_LE(sum(times, &pe::OpTime::host_seconds), result.seconds + kSlackSeconds);
     EXPECT_LE(sum(times, &pe::OpTime::seconds), result.seconds + kSlackSeconds);
@@ -94,7 +103,7 @@ TEST_P(Profile, TimesAddUpOverTheBackendsLife) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Profile, testing::Values("cpu", "vulkan"),
+INSTANTIATE_TEST_SUITE_P(Backends, Profile, testing::Values("cpu", "vulkan", "vulkan_halves"),
                          [](const testing::TestParamInfo<std::string>& info) { return info.param; });
 
 // A queue family without timestamps (the seam stands in for one): the Vulkan backend says so and times on the

@@ -788,19 +788,37 @@ void Sequence::wait() {
     if (device_lost_injected()) check(VK_ERROR_DEVICE_LOST, "vkWaitForFences");
     ran_ = true;
     // After the fence the results are available: reading them waits for nothing.
-    if (const std::optional<double> ns = last_run_device_ns()) context_.device_ns_ += *ns;
+    if (const std::optional<std::array<std::uint64_t, 2>> stamps = last_run_stamps()) context_.add_device_time(*stamps);
+}
+
+std::optional<std::array<std::uint64_t, 2>> Sequence::last_run_stamps() const {
+    if (!timestamps_ || !ran_) return std::nullopt;
+    std::array<std::uint64_t, 2> stamps{};
+    VkResult result = context_.fn().vkGetQueryPoolResults(context_.device(), timestamps_, 0, 2, sizeof(stamps),
+                                                          stamps.data(), sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT);
+    if (result != VK_SUCCESS) return std::nullopt;
+    return stamps;
 }
 
 std::optional<double> Sequence::last_run_device_ns() const {
-    if (!timestamps_ || !ran_) return std::nullopt;
-    std::uint64_t stamps[2] = {0, 0};
-    VkResult result = context_.fn().vkGetQueryPoolResults(context_.device(), timestamps_, 0, 2, sizeof(stamps), stamps,
-                                                          sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT);
-    if (result != VK_SUCCESS) return std::nullopt;
+    const std::optional<std::array<std::uint64_t, 2>> stamps = last_run_stamps();
+    if (!stamps) return std::nullopt;
     // Only the low timestampValidBits bits count, so the difference is taken modulo 2^bits (a counter that wrapped).
     const std::uint32_t bits = context_.device_info().timestamp_valid_bits;
     const std::uint64_t mask = bits >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << bits) - 1;
-    return static_cast<double>((stamps[1] - stamps[0]) & mask) * context_.device_info().timestamp_period_ns;
+    return static_cast<double>(((*stamps)[1] - (*stamps)[0]) & mask) * context_.device_info().timestamp_period_ns;
+}
+
+void Context::add_device_time(const std::array<std::uint64_t, 2>& stamps) {
+    const double tick_ns = info_.timestamp_period_ns;
+    if (info_.timestamp_valid_bits < 64) {
+        const std::uint64_t mask = (std::uint64_t(1) << info_.timestamp_valid_bits) - 1;
+        device_ns_ += static_cast<double>((stamps[1] - stamps[0]) & mask) * tick_ns;
+        return;
+    }
+    const std::uint64_t from = std::max(stamps[0], busy_until_);
+    if (stamps[1] > from) device_ns_ += static_cast<double>(stamps[1] - from) * tick_ns;
+    busy_until_ = std::max(busy_until_, stamps[1]);
 }
 
 }  // namespace pe::vk

@@ -3,6 +3,7 @@
 // specialization constants, built once and cached by the Context; a Sequence records dispatches with barriers
 // into one command buffer that is submitted as often as needed.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -167,9 +168,11 @@ public:
     VkMemoryPropertyFlags memory_flags_for(std::uint32_t type, MemoryUse use) const;
     // True under the test seam POPENGINE_VULKAN_DISCRETE_MEMORY=1, read when the Context is made.
     bool simulates_discrete_memory() const { return simulate_discrete_memory_; }
-    // Device execution time of every Sequence run on this Context so far, from its timestamps (0 where
-    // device_info().timestamps is false). The test seam POPENGINE_VULKAN_NO_TIMESTAMPS=1 makes a Context treat
-    // its queue as having no timestamps, as some compute-only queue families have none.
+    // Device time of every Sequence run on this Context so far, from its timestamps (0 where
+    // device_info().timestamps is false): the time some submission ran, submissions that overlapped (a breed's
+    // two halves) counted once, except where the timestamps wrap (timestampValidBits < 64: each in whole). The
+    // test seam POPENGINE_VULKAN_NO_TIMESTAMPS=1 makes a Context treat its queue as having no timestamps, as
+    // some compute-only queue families have none.
     double device_seconds() const { return device_ns_ * 1e-9; }
 
     // Built once per (shader, specialization constants) and kept for the Context's life, through the pipeline
@@ -198,7 +201,9 @@ private:
     bool validation_ = false;
     bool simulate_discrete_memory_ = false;
     friend class Sequence;   // adds each run's device time
+    void add_device_time(const std::array<std::uint64_t, 2>& stamps);   // a run's start and end ticks
     double device_ns_ = 0;
+    std::uint64_t busy_until_ = 0;   // the latest end tick added
     std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
     std::unique_ptr<PipelineCache> pipeline_cache_;
 };
@@ -235,6 +240,7 @@ public:
     std::optional<double> last_run_device_ns() const;
 
 private:
+    std::optional<std::array<std::uint64_t, 2>> last_run_stamps() const;
     void bind(const Pipeline& pipeline, std::span<const BufferRange> bindings, const void* push_constants);
 
     Context& context_;
