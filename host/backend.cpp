@@ -160,10 +160,12 @@ void Backend::start_breed(Batch& batch, std::uint32_t half, std::uint32_t genera
     } else {
         if (in_flight[1].started) throw InputError("start_breed: half 1 is in flight; finish_breed it first");
         if (!in_flight[0].started || in_flight[0].generation != generation) {
-            throw InputError("start_breed: half 1 starts only while half 0 of generation " + std::to_string(generation) +
-                             " is in flight");
+            throw InputError("start_breed: half 1 starts only while half 0 of generation " +
+                             std::to_string(generation) + " is in flight");
         }
-        if (in_flight[0].has_children && !children.empty() && children.front().population <= in_flight[0].last_population) {
+        const bool follows = !in_flight[0].has_children || children.empty() ||
+                             children.front().population > in_flight[0].last_population;
+        if (!follows) {
             throw InputError("start_breed: half 1's populations must follow half 0's (the last is " +
                              std::to_string(in_flight[0].last_population) + ")");
         }

@@ -183,7 +183,8 @@ public:
     virtual void write_initial_population(Batch& batch, std::span<const std::uint32_t> chosen,
                                           std::span<float> costs) = 0;
     // Makes, mutates and costs the children (grouped by ascending population); child_costs[i] is children[i]'s.
-    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children, std::span<float> child_costs);
+    void breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
+               std::span<float> child_costs);
     // breed() in two halves, so that the host's work for one half overlaps the device's for the other:
     // start_breed(half) begins as breed() does and may return before the children are bred (Vulkan: submitted,
     // not waited for); finish_breed(half) waits and writes the costs into the span start_breed was given, which

@@ -62,7 +62,9 @@ std::uint32_t tile_width_for(const BatchShape& shape, const vk::DeviceInfo& info
 // workgroups spread a small generation over the cores: the paper's single run (160 pairs a generation) took
 // 27 ms of breed device time in 16-pair workgroups (8 and 32 alike) against 33 ms in 64-pair ones, and N = 10^5
 // the same in both (2026-12-16). On a GPU, 64 invocations fill two warps or one wavefront.
-std::uint32_t breed_workgroup_for(const vk::DeviceInfo& info) { return info.type == VK_PHYSICAL_DEVICE_TYPE_CPU ? 16 : 64; }
+std::uint32_t breed_workgroup_for(const vk::DeviceInfo& info) {
+    return info.type == VK_PHYSICAL_DEVICE_TYPE_CPU ? 16 : 64;
+}
 
 class VulkanBatch final : public Batch {
 public:
@@ -307,7 +309,9 @@ public:
         write_pair_records(vb, pair_siblings(children), generation, half_index);
         if (!half.sequence) half.sequence = record_breed(vb, half);
         half.child_slots.clear();
-        for (const ChildRecord& child : children) half.child_slots.push_back(batch.layout().slot(child.population, child.chromosome));
+        for (const ChildRecord& child : children) {
+            half.child_slots.push_back(batch.layout().slot(child.population, child.chromosome));
+        }
         half.child_costs = child_costs;
         half.sequence->submit();
     }
