@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace pe {
@@ -38,6 +39,9 @@ struct QlSchedule {
     bool keep_q_tables = false;
     std::uint32_t first_iteration = 0, end_iteration = 1;
     std::span<const float> start_q_tables;
+    // Host memory the caller already holds for this run (the QL driver: its results): a backend that keeps the
+    // learners in host memory counts it in QL's rule (check_ql_host_memory) beside its own.
+    std::uint64_t host_bytes_held = 0;
 
     std::uint32_t learned_iterations() const { return end_iteration - first_iteration; }
 };
@@ -73,7 +77,10 @@ public:
     std::uint32_t iterations_done() const { return done_; }
 
     // Reads, each a download on Vulkan; policies() and learner_errors() throw std::logic_error before any advance.
-    std::vector<float> learner_errors();        // [iteration in first_iteration..done)[transform][character]
+    // learner_errors(first) reads iterations [first, iterations_done()) only, so that a run read at each
+    // checkpoint reads every row once; it throws std::invalid_argument unless the schedule's first_iteration <=
+    // first < iterations_done().
+    std::vector<float> learner_errors(std::uint32_t first);   // [iteration][transform][character]
     std::vector<std::uint32_t> policies();      // [character][transform][frame]: greedy after the last iteration
     std::vector<float> q_tables();              // [character][transform][frame][max_actions], zero-padded
 
@@ -82,30 +89,33 @@ public:
     const QlTraffic& traffic() const { return traffic_; }
 
 protected:
-    // Throws std::invalid_argument unless first_iteration < end_iteration <= iterations.
+    // Throws std::invalid_argument unless first_iteration < end_iteration <= iterations. Keeps the schedule but
+    // not its start_q_tables: those are the caller's, for the backend's constructor to read once.
     explicit QlSession(const QlSchedule& schedule);
+    const QlSchedule& schedule() const { return schedule_; }
     void count_upload(std::uint64_t bytes) { traffic_.uploaded_bytes += bytes; }
     void count_download(std::uint64_t bytes) { traffic_.downloaded_bytes += bytes; }
     void add_device_seconds(double seconds) { device_seconds_ = device_seconds_.value_or(0) + seconds; }
 
 private:
     // The backend's work: learn_iterations(first, end) learns [first, end) and returns the seconds the learning
-    // itself took (without recording or set-up); read_learner_errors reads the rows of the first `iterations`.
+    // itself took (without recording or set-up); read_learner_errors reads the rows of iterations [first, end).
     virtual double learn_iterations(std::uint32_t first, std::uint32_t end) = 0;
-    virtual std::vector<float> read_learner_errors(std::uint32_t iterations) = 0;
+    virtual std::vector<float> read_learner_errors(std::uint32_t first, std::uint32_t end) = 0;
     virtual std::vector<std::uint32_t> read_policies() = 0;
     virtual std::vector<float> read_q_tables() = 0;
     void check_learned(const char* what) const;
 
-    std::uint32_t first_, end_, done_;
+    QlSchedule schedule_;
+    std::uint32_t done_;
     double learn_seconds_ = 0;
     std::optional<double> device_seconds_;
     QlTraffic traffic_;
 };
 
-// QL's rule for what it keeps in host memory (results, and the CPU session's tables): at most half the machine's
-// memory. Throws ResourceError "ql: WHAT need N bytes of host memory; ..." where `bytes` exceed it.
+// QL's rule for what one run keeps in host memory (the driver's results and the CPU session's tables, together):
+// at most half the machine's memory. Throws ResourceError "ql: WHAT need N bytes of host memory; ..." where
+// `bytes` exceed it.
 void check_ql_host_memory(std::uint64_t bytes, const std::string& what);
-
 
 }  // namespace pe

@@ -1,13 +1,21 @@
 // QL sessions (host/backend_ql.hpp): a run stepped one iteration at a time through a session equals one
 // learn_ql call bit for bit on each backend, and nothing crosses to the host between steps; ql::run reads the Q
-// tables only for checkpoints and, where kept, at the end, never per iteration; bad steps are refused.
+// tables only for checkpoints and, where kept, at the end, never per iteration, and each error row once; bad steps
+// are refused; QL's host-memory rule counts the results and the CPU session's tables together.
 #include <gtest/gtest.h>
 
 #include <stdlib.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 #include "backend.hpp"
 #include "ql/ql.hpp"
@@ -67,7 +75,7 @@ TEST(QlSession, SteppedOneIterationAtATimeEqualsOneCallOnBothBackends) {
             EXPECT_EQ(session->traffic().downloaded_bytes, 0u) << "after iteration " << end;
         }
         EXPECT_EQ(session->traffic().uploaded_bytes, problem_bytes(p));
-        EXPECT_EQ(session->learner_errors(), whole.learner_errors);
+        EXPECT_EQ(session->learner_errors(0), whole.learner_errors);
         EXPECT_EQ(session->policies(), whole.policies);
         EXPECT_EQ(session->q_tables(), whole.q_tables);
         EXPECT_NE(*std::min_element(whole.q_tables.begin(), whole.q_tables.end()), 0.0f) << "the run learned nothing";
@@ -81,16 +89,22 @@ TEST(QlSession, ReadsBetweenStepsLeaveTheRunAsItWasOnBothBackends) {
         SCOPED_TRACE(backend->name());
         const pe::QlLearned whole = backend->learn_ql(p, schedule());
         const std::unique_ptr<pe::QlSession> session = backend->start_ql(p, schedule());
+        const std::ptrdiff_t row = p.transforms * schedule().characters;   // the errors of one iteration
         session->advance(2);
-        const std::vector<float> first_two = session->learner_errors();
-        EXPECT_EQ(first_two, std::vector<float>(whole.learner_errors.begin(),
-                                                whole.learner_errors.begin() + std::ptrdiff_t(first_two.size())));
-        EXPECT_EQ(first_two.size(), 2u * p.transforms * schedule().characters);
+        EXPECT_EQ(session->learner_errors(0),
+                  std::vector<float>(whole.learner_errors.begin(), whole.learner_errors.begin() + 2 * row));
         session->q_tables();
         session->policies();
         session->advance(5);
         EXPECT_EQ(session->q_tables(), whole.q_tables);
-        EXPECT_EQ(session->learner_errors(), whole.learner_errors);
+        EXPECT_EQ(session->learner_errors(0), whole.learner_errors);
+        // Only the rows asked for come down: a checkpoint reads the iterations since the last one.
+        const std::uint64_t before = session->traffic().downloaded_bytes;
+        EXPECT_EQ(session->learner_errors(2),
+                  std::vector<float>(whole.learner_errors.begin() + 2 * row, whole.learner_errors.end()));
+        EXPECT_EQ(session->traffic().downloaded_bytes - before, 3 * row * sizeof(float));
+        EXPECT_EQ(session->learner_errors(4),
+                  std::vector<float>(whole.learner_errors.begin() + 4 * row, whole.learner_errors.end()));
         EXPECT_EQ(session->traffic().q_table_reads, 2u);
     }
 }
@@ -114,9 +128,11 @@ TEST(QlSession, StagingResumedSteppedRunEqualsTheCpuBackend) {
     for (std::uint32_t end = 3; end <= 5; ++end) session->advance(end);
     EXPECT_EQ(session->q_tables(), whole.q_tables);
     EXPECT_EQ(session->policies(), whole.policies);
-    EXPECT_EQ(session->learner_errors(),
+    EXPECT_EQ(session->learner_errors(2),
               std::vector<float>(whole.learner_errors.begin() + std::ptrdiff_t(start.learner_errors.size()),
                                  whole.learner_errors.end()));
+    const std::ptrdiff_t row = p.transforms * schedule().characters;
+    EXPECT_EQ(session->learner_errors(4), std::vector<float>(whole.learner_errors.end() - row, whole.learner_errors.end()));
 }
 
 TEST(QlSession, BadStepsAndEarlyReadsAreRefused) {
@@ -131,12 +147,20 @@ TEST(QlSession, BadStepsAndEarlyReadsAreRefused) {
 
     const std::unique_ptr<pe::QlSession> session = cpu->start_ql(problem(), schedule());
     EXPECT_THROW(session->policies(), std::logic_error);
-    EXPECT_THROW(session->learner_errors(), std::logic_error);
+    EXPECT_THROW(session->learner_errors(0), std::logic_error);
     EXPECT_THROW(session->advance(0), std::invalid_argument);
     EXPECT_THROW(session->advance(6), std::invalid_argument);
     session->advance(2);
     EXPECT_THROW(session->advance(2), std::invalid_argument);
     EXPECT_EQ(session->iterations_done(), 2u);
+    EXPECT_THROW(session->learner_errors(2), std::invalid_argument);   // no row yet
+
+    pe::QlSchedule resumed = schedule();
+    resumed.first_iteration = 3;
+    const std::unique_ptr<pe::QlSession> rest = cpu->start_ql(problem(), resumed);
+    rest->advance(4);
+    EXPECT_THROW(rest->learner_errors(2), std::invalid_argument);   // before the session's first iteration
+    EXPECT_EQ(rest->learner_errors(3).size(), std::size_t(problem().transforms) * schedule().characters);
 }
 
 // ql::run's traffic, against what its promises allow: the problem up; the errors of every iteration and the
@@ -164,14 +188,56 @@ TEST(QlSession, ARunReadsTheTablesOnlyForCheckpointsAndTheEndOnBothBackends) {
 
         pe::ql::Config kept = config;
         kept.keep_q_tables = true;
-        EXPECT_EQ(pe::ql::run(*backend, walk, kept, count).traffic.q_table_reads, 1u);
 
-        // Checkpoints after iterations 2, 4 and 6, the last serving the end.
+        // Checkpoints after iterations 2, 4 and 6, the last serving the end: each reads the tables and the
+        // policies, and the errors of the iterations since the one before, so every error comes down once.
+        const pe::ql::Result kept_run = pe::ql::run(*backend, walk, kept, count);
+        EXPECT_EQ(kept_run.traffic.q_table_reads, 1u);
+        const std::uint64_t tables_down = kept_run.traffic.downloaded_bytes - errors_and_policies;
+        const std::uint64_t policies_down = learners * walk.frames * 4;
         pe::ql::Config checkpointed = kept;
         checkpointed.checkpoint_path = (folder.path() / "run.qlckpt").string();
         checkpointed.checkpoint_every = 2;
-        EXPECT_EQ(pe::ql::run(*backend, walk, checkpointed, count).traffic.q_table_reads, 3u);
+        const pe::ql::Result checkpointed_run = pe::ql::run(*backend, walk, checkpointed, count);
+        EXPECT_EQ(checkpointed_run.traffic.q_table_reads, 3u);
+        EXPECT_EQ(checkpointed_run.traffic.downloaded_bytes,
+                  learners * config.iterations * 4 + 3 * (policies_down + tables_down));
     }
+}
+
+// QL's host-memory rule counts one run's memory together. With the Q tables kept on the CPU backend, the driver's
+// results and the session's own tables each take about 0.35 of the machine's memory: each fits the rule (half of
+// it) alone, not both, so the run is refused naming both before allocating either. Under a 3 GB address-space
+// limit a rule that let them through is a failed allocation instead, with another message.
+TEST(QlSession, TheHostMemoryRuleCountsTheResultsAndTheCpuTablesTogether) {
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "AddressSanitizer neither throws std::bad_alloc nor runs under an address-space limit";
+#endif
+    const std::uint64_t physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    // `popengine ql`'s defaults: the bundled walk's 6 transformations and 25 frames, 40 actions, 20 iterations.
+    const std::uint64_t transforms = 6, frames = 25, actions = 40, iterations = 20;
+    // Learner errors, policies, Q tables and character errors; the session's tables, paths and learner errors.
+    const std::uint64_t results = 4 * (transforms * (iterations + frames + frames * actions) + iterations);
+    const std::uint64_t session = 4 * transforms * (frames * actions + frames + iterations);
+    const std::uint64_t characters = physical * 35 / 100 / results;
+    ASSERT_LT(characters * session, physical / 2);
+    ASSERT_GT(characters * (results + session), physical / 2);
+
+    pe::test::TemporaryFolder folder("popengine_ql_memory");
+    const std::filesystem::path log = folder.path() / "log";
+    const std::string command = "ulimit -v 3000000; " + std::string(POPENGINE_CLI) +
+                                " ql --backend cpu --q-tables --characters " + std::to_string(characters) + " --out " +
+                                (folder.path() / "ql").string() + " >" + log.string() + " 2>&1";
+    const int status = std::system(command.c_str());
+    std::ifstream in(log);
+    const std::string output{std::istreambuf_iterator<char>(in), {}};
+    ASSERT_TRUE(WIFEXITED(status)) << output;
+    EXPECT_EQ(WEXITSTATUS(status), 3) << output;
+    const std::string named = "ql: the Q tables of " + std::to_string(characters) + " characters and the " +
+                              std::to_string(characters * results) + " bytes held for their results need " +
+                              std::to_string(characters * (results + session)) + " bytes of host memory";
+    EXPECT_NE(output.find(named), std::string::npos) << output;
+    EXPECT_FALSE(std::filesystem::exists(folder.path() / "ql"));
 }
 
 }  // namespace

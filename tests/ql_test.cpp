@@ -1,5 +1,5 @@
 // Q-learning: a hand-computed Watkins Q(lambda) toy on both backends, trace cutting against a full-table
-// reference implementation, CPU == Vulkan, convergence, determinism and bad input.
+// reference implementation, CPU == Vulkan, convergence, determinism, bad input and the CLI.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "backend.hpp"
 #include "errors.hpp"
@@ -346,6 +347,20 @@ TEST(QlCli, WritesErrorCurvesAndGreedyMotion) {
     std::filesystem::remove_all(out);
     EXPECT_EQ(run_cli("--backend cpu --lambda 2"), 2);
     EXPECT_EQ(run_cli("--backend cpu --steps 0"), 2);
+}
+
+// With progress shown (as the CLI does) a Vulkan run is one submit per iteration, the zeroing of its tables in
+// the first: the device-lost seam lets exactly the first N submissions finish.
+TEST(QlCli, AVulkanRunIsOneSubmitPerIterationShown) {
+    const auto run_with_submits = [](int submits) {
+        const std::string command = "POPENGINE_INJECT_DEVICE_LOST_AFTER=" + std::to_string(submits) + " " +
+                                    POPENGINE_CLI + " ql --backend vulkan --characters 3 --iterations 4 --steps 3 " +
+                                    ">/dev/null 2>&1";
+        const int status = std::system(command.c_str());
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    };
+    EXPECT_EQ(run_with_submits(4), 0);
+    EXPECT_EQ(run_with_submits(3), 4);   // VK_ERROR_DEVICE_LOST
 }
 
 }  // namespace

@@ -21,13 +21,11 @@ public:
         : QlSession(schedule),
           threads_(threads),
           problem_(problem),
-          schedule_(schedule),
           learners_(std::uint64_t(schedule.characters) * problem.transforms),
           slots_(std::uint64_t(problem.frames) * problem.max_actions),
           key_(std::uint32_t(schedule.seed), std::uint32_t(schedule.seed >> 32)),
           trace_reach_(kernel::ql_trace_reach(schedule.gamma * schedule.lambda, schedule.trace_cut, problem.frames)) {
         check_memory();
-        schedule_.start_q_tables = {};   // the caller's, read once here
         count_upload(sizeof(float) * (problem.start.size() + problem.original.size() + problem.action_values.size()) +
                      sizeof(std::uint32_t) * problem.action_counts.size());
         tables_.assign(learners_ * slots_, 0.0f);
@@ -40,12 +38,15 @@ public:
     }
 
 private:
-    // The session's tables, paths and errors live in host memory for the whole run: refused up front, by the
-    // QL driver's rule for its results (at most half the machine's memory), where they cannot fit.
+    // The session's tables, paths and errors live in host memory for the whole run: refused up front where they
+    // cannot fit beside what the caller holds for the run already (its results), by QL's rule for the two together.
     void check_memory() const {
+        const std::uint64_t held = schedule().host_bytes_held;
         const std::uint64_t needed =
-            learners_ * (slots_ + problem_.frames + schedule_.learned_iterations()) * sizeof(float);
-        check_ql_host_memory(needed, "the Q tables of " + std::to_string(schedule_.characters) + " characters");
+            learners_ * (slots_ + problem_.frames + schedule().learned_iterations()) * sizeof(float);
+        check_ql_host_memory(held + needed, "the Q tables of " + std::to_string(schedule().characters) +
+                                                " characters and the " + std::to_string(held) +
+                                                " bytes held for their results");
     }
 
     // Learner `id`'s view of the session's memory: its table holds frames x its own actions, frame-major, at the
@@ -78,7 +79,8 @@ private:
     // per call: learning in place in the session's blocks measured 2x slower (GCC 12 spills the greedy scan's
     // loop state to the stack there), and 4 KB a learner is nothing beside its 40 episodes an iteration.
     double learn_iterations(std::uint32_t first, std::uint32_t end) override {
-        const std::uint32_t transforms = problem_.transforms, characters = schedule_.characters, frames = problem_.frames;
+        const QlSchedule& schedule = this->schedule();
+        const std::uint32_t transforms = problem_.transforms, characters = schedule.characters, frames = problem_.frames;
         const auto start = std::chrono::steady_clock::now();
         threads_.parallel_for(learners_, [&](std::uint64_t begin, std::uint64_t end_id) {
             std::vector<float> q(slots_);
@@ -90,13 +92,13 @@ private:
                 view.q = q.data();
                 view.path = path.data();
                 for (std::uint32_t i = first; i < end; ++i) {
-                    const float epsilon = kernel::ql_epsilon(i, schedule_.iterations, schedule_.epsilon_first,
-                                                             schedule_.epsilon_last);
-                    for (std::uint32_t step = 0; step < schedule_.steps; ++step) {
-                        kernel::ql_episode(view, key_, i * schedule_.steps + step, character, transform, epsilon,
-                                           schedule_.alpha, schedule_.gamma, schedule_.lambda, trace_reach_);
+                    const float epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first,
+                                                             schedule.epsilon_last);
+                    for (std::uint32_t step = 0; step < schedule.steps; ++step) {
+                        kernel::ql_episode(view, key_, i * schedule.steps + step, character, transform, epsilon,
+                                           schedule.alpha, schedule.gamma, schedule.lambda, trace_reach_);
                     }
-                    const std::size_t row = std::size_t(i - schedule_.first_iteration) * transforms + transform;
+                    const std::size_t row = std::size_t(i - schedule.first_iteration) * transforms + transform;
                     errors_[row * characters + character] = kernel::ql_greedy_rollout(view);
                 }
                 std::copy_n(q.begin(), std::size_t(frames) * view.actions, tables_.begin() + std::ptrdiff_t(id * slots_));
@@ -106,8 +108,10 @@ private:
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
 
-    std::vector<float> read_learner_errors(std::uint32_t iterations) override {
-        std::vector<float> errors(errors_.begin(), errors_.begin() + std::ptrdiff_t(iterations * learners_));
+    std::vector<float> read_learner_errors(std::uint32_t first, std::uint32_t end) override {
+        const std::uint32_t row = first - schedule().first_iteration;
+        std::vector<float> errors(errors_.begin() + std::ptrdiff_t(row * learners_),
+                                  errors_.begin() + std::ptrdiff_t((row + end - first) * learners_));
         count_download(errors.size() * sizeof(float));
         return errors;
     }
@@ -127,7 +131,6 @@ private:
 
     ThreadPool& threads_;
     const QlProblem problem_;
-    QlSchedule schedule_;
     const std::uint64_t learners_, slots_;
     const glm::uvec2 key_;
     const std::uint32_t trace_reach_;

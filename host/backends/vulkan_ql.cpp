@@ -275,29 +275,29 @@ public:
         : QlSession(schedule),
           context_(context),
           problem_(problem),
-          schedule_(schedule),
           plan_(plan_for(context.device_info(), problem, schedule)),
           device_(upload_problem(context, problem)),
           chunks_(allocate_chunks(context, plan_, problem, schedule)),
           pipeline_(context.pipeline(kShader, {plan_.lanes, problem.frames, problem.transforms, problem.max_actions})) {
-        schedule_.start_q_tables = {};   // the caller's, read once here
         count_upload(device_.floats.size() + device_.counts.size());
-        if (schedule.start_q_tables.empty()) zero_tables();
-        else upload_start_tables(schedule.start_q_tables);
+        if (!schedule.start_q_tables.empty()) upload_start_tables(schedule.start_q_tables);
     }
 
 private:
     // The push constants every dispatch of the session shares. Errors are indexed from the session's first
     // iteration, so the errors buffer holds every iteration learned so far.
     Push shared_push() const {
-        return {.key_low = std::uint32_t(schedule_.seed), .key_high = std::uint32_t(schedule_.seed >> 32),
-                .steps = schedule_.steps, .alpha = schedule_.alpha, .gamma = schedule_.gamma,
-                .lambda = schedule_.lambda, .trace_reach = plan_.trace_reach,
-                .first_iteration = schedule_.first_iteration};
+        const QlSchedule& s = schedule();
+        return {.key_low = std::uint32_t(s.seed), .key_high = std::uint32_t(s.seed >> 32), .steps = s.steps,
+                .alpha = s.alpha, .gamma = s.gamma, .lambda = s.lambda, .trace_reach = plan_.trace_reach,
+                .first_iteration = s.first_iteration};
     }
 
-    void zero_tables() {
-        vk::Sequence sequence(context_);
+    // A run given no tables starts from Q = 0: the zeroing goes into the first submit that uses the tables (the
+    // first advance, whose learning time then holds one store per Q value, or a read before it), so that a
+    // one-shot learn_ql is one submit.
+    void record_zeroing(vk::Sequence& sequence) {
+        if (zeroed_) return;
         for (const RowRange& rows : plan_.zeroing) {
             Push zero = shared_push();
             zero.first_frame = rows.first;
@@ -305,7 +305,7 @@ private:
             zero.flags = kZeroRows;
             dispatch_chunks(sequence, pipeline_, plan_, problem_, device_, chunks_, zero);
         }
-        sequence.run();
+        zeroed_ = true;
     }
 
     // The start tables into each chunk's lane-interleaved workgroups.
@@ -322,10 +322,12 @@ private:
     // Every slice of iterations [first, end), in one submit.
     double learn_iterations(std::uint32_t first, std::uint32_t end) override {
         vk::Sequence sequence(context_);
+        record_zeroing(sequence);
+        const QlSchedule& schedule = this->schedule();
         Push push = shared_push();
         for (std::uint32_t i = first; i < end; ++i) {
             push.iteration = i;
-            push.epsilon = kernel::ql_epsilon(i, schedule_.iterations, schedule_.epsilon_first, schedule_.epsilon_last);
+            push.epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
             for (const Slice& slice : plan_.slices) {
                 push.first_step = slice.first.step;
                 push.first_frame = slice.first.frame;
@@ -341,18 +343,20 @@ private:
         return seconds;
     }
 
-    // Chunks are whole characters: errors interleave by (iteration, transform), of which the first `iterations`
-    // rows are downloaded.
-    std::vector<float> read_learner_errors(std::uint32_t iterations) override {
-        const std::size_t rows = std::size_t(iterations) * problem_.transforms;
-        std::vector<float> errors(rows * schedule_.characters);
+    // Chunks are whole characters: errors interleave by (iteration, transform), and the rows of iterations
+    // [first, end) are one range of each chunk's buffer.
+    std::vector<float> read_learner_errors(std::uint32_t first, std::uint32_t end) override {
+        const std::size_t first_row = std::size_t(first - schedule().first_iteration) * problem_.transforms;
+        const std::size_t rows = std::size_t(end - first) * problem_.transforms;
+        const std::uint32_t characters = schedule().characters;
+        std::vector<float> errors(rows * characters);
         for (const Chunk& chunk : chunks_) {
             std::vector<float> staging(rows * chunk.characters);
-            context_.download(chunk.errors, 0, staging.data(), staging.size() * 4);
+            context_.download(chunk.errors, first_row * chunk.characters * 4, staging.data(), staging.size() * 4);
             count_download(staging.size() * 4);
             for (std::size_t row = 0; row < rows; ++row) {
                 std::copy_n(staging.begin() + row * chunk.characters, chunk.characters,
-                            errors.begin() + row * schedule_.characters + chunk.first_character);
+                            errors.begin() + row * characters + chunk.first_character);
             }
         }
         return errors;
@@ -360,7 +364,7 @@ private:
 
     // Chunks are whole characters: policies concatenate.
     std::vector<std::uint32_t> read_policies() override {
-        std::vector<std::uint32_t> policies(std::size_t(schedule_.characters) * problem_.transforms * problem_.frames);
+        std::vector<std::uint32_t> policies(std::size_t(schedule().characters) * problem_.transforms * problem_.frames);
         for (const Chunk& chunk : chunks_) {
             const std::uint64_t first_learner = std::uint64_t(chunk.first_character) * problem_.transforms;
             context_.download(chunk.policies, 0, policies.data() + first_learner * problem_.frames, chunk.policies.size());
@@ -370,7 +374,12 @@ private:
     }
 
     std::vector<float> read_q_tables() override {
-        std::vector<float> tables(std::size_t(schedule_.characters) * problem_.transforms * problem_.frames *
+        if (!zeroed_) {
+            vk::Sequence sequence(context_);
+            record_zeroing(sequence);
+            sequence.run();
+        }
+        std::vector<float> tables(std::size_t(schedule().characters) * problem_.transforms * problem_.frames *
                                       problem_.max_actions, 0.0f);
         for (const Chunk& chunk : chunks_) {
             std::vector<float> staging(chunk.tables.size() / 4);
@@ -383,11 +392,11 @@ private:
 
     vk::Context& context_;
     const QlProblem problem_;
-    QlSchedule schedule_;
     const Plan plan_;
     const DeviceProblem device_;
     std::vector<Chunk> chunks_;
     const vk::Pipeline& pipeline_;
+    bool zeroed_ = plan_.zeroing.empty();   // the tables hold their start values
 };
 
 }  // namespace

@@ -61,14 +61,16 @@ QlProblem problem_of(const motion::Reference& reference, const std::vector<std::
 }
 
 // The results live in host memory on both backends; a batch whose results cannot fit is refused up front.
-// `tables`: the Q tables come back to the host (kept, or checkpointed).
-void check_host_memory(const Config& config, const QlProblem& problem, bool tables) {
+// `tables`: the Q tables are held on the host (resumed from, kept, or checkpointed). Returns the bytes, which a
+// session keeping its learners in host memory counts beside its own (QlSchedule::host_bytes_held).
+std::uint64_t check_host_memory(const Config& config, const QlProblem& problem, bool tables) {
     const std::uint64_t per_character =
         std::uint64_t(problem.transforms) *
             (config.iterations + problem.frames + (tables ? problem.frames * problem.max_actions : 0)) +
         config.iterations;
     const std::uint64_t needed = std::uint64_t(config.characters) * per_character * 4;
     check_ql_host_memory(needed, "the results of " + std::to_string(config.characters) + " characters");
+    return needed;
 }
 
 // The character errors of every iteration and their mean, smallest and largest, from the learners' sums over
@@ -145,11 +147,10 @@ std::uint32_t call_end(std::uint32_t done, const Config& config, bool reports_pr
     return std::uint32_t(end);
 }
 
-// Brings `state` up to the session's iterations: the errors after the `resumed` ones the run started from, the
-// policies, and the Q tables where asked.
-void read_state(QlSession& session, std::size_t resumed, bool tables, Checkpoint& state) {
-    const std::vector<float> errors = session.learner_errors();
-    state.learner_errors.resize(resumed);
+// Brings `state` up to the session's iterations: the errors of the iterations since it was last brought up (or
+// since the checkpoint it resumes), the policies, and the Q tables where asked.
+void read_state(QlSession& session, bool tables, Checkpoint& state) {
+    const std::vector<float> errors = session.learner_errors(state.iterations_done);
     state.learner_errors.insert(state.learner_errors.end(), errors.begin(), errors.end());
     state.policies = session.policies();
     if (tables) state.q_tables = session.q_tables();
@@ -158,14 +159,15 @@ void read_state(QlSession& session, std::size_t resumed, bool tables, Checkpoint
 
 // Learns from `state` to the end of the run in one backend session, call by call, checkpointing and reporting as
 // it goes. The tables stay in the backend: they are read for a checkpoint and, where kept, at the end.
-void learn(Backend& backend, const QlProblem& problem, const Config& config, const Progress& progress,
-           Checkpoint& state, Result& result) {
+// `held`: the host memory the run's results take.
+void learn(Backend& backend, const QlProblem& problem, const Config& config, std::uint64_t held,
+           const Progress& progress, Checkpoint& state, Result& result) {
     if (state.iterations_done == config.iterations) return;   // resumed from the last checkpoint: nothing to learn
     QlSchedule schedule = schedule_of(config);
     schedule.first_iteration = state.iterations_done;
     schedule.start_q_tables = state.q_tables;   // empty at the start of a new run: Q = 0
+    schedule.host_bytes_held = held;
     const std::unique_ptr<QlSession> session = backend.start_ql(problem, schedule);
-    const std::size_t resumed = state.learner_errors.size();
     while (session->iterations_done() < config.iterations) {
         const std::uint32_t first = session->iterations_done();
         session->advance(call_end(first, config, bool(progress)));
@@ -174,13 +176,13 @@ void learn(Backend& backend, const QlProblem& problem, const Config& config, con
                             problem.frames;
         const bool due = done % config.checkpoint_every == 0 || done == config.iterations;
         if (!config.checkpoint_path.empty() && due) {
-            read_state(*session, resumed, true, state);
+            read_state(*session, true, state);
             write_checkpoint(config.checkpoint_path, state);
         }
         if (progress) progress(done);
     }
     // The last iteration's checkpoint has read everything already.
-    if (state.iterations_done != config.iterations) read_state(*session, resumed, config.keep_q_tables, state);
+    if (state.iterations_done != config.iterations) read_state(*session, config.keep_q_tables, state);
     result.learn_seconds = session->learn_seconds();
     result.device_seconds = session->device_seconds();
     result.traffic = session->traffic();
@@ -243,9 +245,10 @@ Result run(Backend& backend, const motion::Reference& reference, const Config& c
     Result result;
     result.action_values = action_values_for(reference, config);
     const QlProblem problem = problem_of(reference, result.action_values);
-    check_host_memory(config, problem, config.keep_q_tables || !config.checkpoint_path.empty());
+    const std::uint64_t held = check_host_memory(
+        config, problem, config.keep_q_tables || !config.checkpoint_path.empty() || !config.resume_from.empty());
     Checkpoint state = starting_state(config, reference, problem);
-    learn(backend, problem, config, progress, state, result);
+    learn(backend, problem, config, held, progress, state, result);
 
     const std::uint32_t characters = config.characters;
     result.characters = characters;

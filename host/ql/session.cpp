@@ -18,19 +18,21 @@ void check_ql_host_memory(std::uint64_t bytes, const std::string& what) {
     }
 }
 
-QlSession::QlSession(const QlSchedule& schedule)
-    : first_(schedule.first_iteration), end_(schedule.end_iteration), done_(schedule.first_iteration) {
-    if (first_ >= end_ || end_ > schedule.iterations) {
-        throw std::invalid_argument("QlSession: iterations [" + std::to_string(first_) + ", " + std::to_string(end_) +
+QlSession::QlSession(const QlSchedule& schedule) : schedule_(schedule), done_(schedule.first_iteration) {
+    if (schedule.first_iteration >= schedule.end_iteration || schedule.end_iteration > schedule.iterations) {
+        throw std::invalid_argument("QlSession: iterations [" + std::to_string(schedule.first_iteration) + ", " +
+                                    std::to_string(schedule.end_iteration) +
                                     ") are not a non-empty span of the schedule's " +
                                     std::to_string(schedule.iterations));
     }
+    schedule_.start_q_tables = {};
 }
 
 void QlSession::advance(std::uint32_t end_iteration) {
-    if (end_iteration <= done_ || end_iteration > end_) {
+    const std::uint32_t end = schedule_.end_iteration;
+    if (end_iteration <= done_ || end_iteration > end) {
         throw std::invalid_argument("QlSession::advance: end iteration " + std::to_string(end_iteration) +
-                                    " is not in (" + std::to_string(done_) + ", " + std::to_string(end_) + "]");
+                                    " is not in (" + std::to_string(done_) + ", " + std::to_string(end) + "]");
     }
     learn_seconds_ += learn_iterations(done_, end_iteration);
     done_ = end_iteration;
@@ -38,12 +40,19 @@ void QlSession::advance(std::uint32_t end_iteration) {
 
 void QlSession::check_learned(const char* what) const {
     // Policies and errors are written by an iteration's roll-out: before the first there are none.
-    if (done_ == first_) throw std::logic_error(std::string("QlSession::") + what + ": no iteration learned yet");
+    if (done_ == schedule_.first_iteration) {
+        throw std::logic_error(std::string("QlSession::") + what + ": no iteration learned yet");
+    }
 }
 
-std::vector<float> QlSession::learner_errors() {
+std::vector<float> QlSession::learner_errors(std::uint32_t first) {
     check_learned("learner_errors");
-    return read_learner_errors(done_ - first_);
+    if (first < schedule_.first_iteration || first >= done_) {
+        throw std::invalid_argument("QlSession::learner_errors: first iteration " + std::to_string(first) +
+                                    " is not in [" + std::to_string(schedule_.first_iteration) + ", " +
+                                    std::to_string(done_) + ")");
+    }
+    return read_learner_errors(first, done_);
 }
 
 std::vector<std::uint32_t> QlSession::policies() {
@@ -60,7 +69,7 @@ QlLearned Backend::learn_ql(const QlProblem& problem, const QlSchedule& schedule
     const std::unique_ptr<QlSession> session = start_ql(problem, schedule);
     QlLearned learned;
     session->advance(schedule.end_iteration);
-    learned.learner_errors = session->learner_errors();
+    learned.learner_errors = session->learner_errors(schedule.first_iteration);
     learned.policies = session->policies();
     if (schedule.keep_q_tables) learned.q_tables = session->q_tables();
     learned.learn_seconds = session->learn_seconds();
