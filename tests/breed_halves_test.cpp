@@ -161,4 +161,14 @@ TEST(SequenceSubmit, IsWaitedForOnceAndNotResubmittedBeforeThat) {
     sequence.submit();   // destroyed while pending: the destructor waits
 }
 
+// Device time with submissions that overlap: each tick some submission ran counts once.
+TEST(SequenceSubmit, OverlappingSubmissionsCountTheirTicksOnce) {
+    std::uint64_t busy_until = 0;
+    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 100, 200), 100u);
+    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 150, 260), 60u);    // overlaps the first's last 50
+    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 170, 240), 0u);     // inside what ran already
+    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 300, 310), 10u);    // after a gap
+    EXPECT_EQ(busy_until, 310u);
+}
+
 }  // namespace

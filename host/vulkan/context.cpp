@@ -816,9 +816,13 @@ void Context::add_device_time(const std::array<std::uint64_t, 2>& stamps) {
         device_ns_ += static_cast<double>((stamps[1] - stamps[0]) & mask) * tick_ns;
         return;
     }
-    const std::uint64_t from = std::max(stamps[0], busy_until_);
-    if (stamps[1] > from) device_ns_ += static_cast<double>(stamps[1] - from) * tick_ns;
-    busy_until_ = std::max(busy_until_, stamps[1]);
+    device_ns_ += static_cast<double>(uncounted_ticks(busy_until_, stamps[0], stamps[1])) * tick_ns;
+}
+
+std::uint64_t uncounted_ticks(std::uint64_t& busy_until, std::uint64_t start, std::uint64_t end) {
+    const std::uint64_t from = std::max(start, busy_until);
+    busy_until = std::max(busy_until, end);
+    return end > from ? end - from : 0;
 }
 
 }  // namespace pe::vk

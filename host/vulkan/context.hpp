@@ -208,6 +208,10 @@ private:
     std::unique_ptr<PipelineCache> pipeline_cache_;
 };
 
+// The ticks of a submission's [start, end) not yet counted, where `busy_until` is the latest end counted so far
+// (and moves on): submissions that overlapped, a breed's two halves on a GPU, count once.
+std::uint64_t uncounted_ticks(std::uint64_t& busy_until, std::uint64_t start, std::uint64_t end);
+
 // Dispatches and barriers recorded once into one command buffer, submitted as often as needed: run() submits and
 // waits; submit() returns at once, so that the host works while the device runs, and wait() then waits for it.
 class Sequence {
