@@ -97,6 +97,31 @@ TEST(BreedHalves, EqualOneBreedOfBoth) {
     }
 }
 
+// start_breed only submits and finish_breed waits: a device lost during the breed (the fault seam fails the
+// first wait after it is set) surfaces in finish_breed, not before.
+TEST(BreedHalves, StartSubmitsAndFinishWaits) {
+    auto backend = pe::make_vulkan_backend(std::nullopt);
+    Bred b = ready_batch(*backend);
+    setenv("POPENGINE_INJECT_DEVICE_LOST_AFTER", "0", 1);
+    EXPECT_NO_THROW(backend->start_breed(*b.batch, 0, 1, b.half(0), b.costs_of(0)));
+    try {
+        backend->finish_breed(*b.batch, 0);
+        ADD_FAILURE() << "the lost device went unseen";
+    } catch (const pe::vk::Error& error) {
+        EXPECT_EQ(error.result(), VK_ERROR_DEVICE_LOST);
+    }
+    unsetenv("POPENGINE_INJECT_DEVICE_LOST_AFTER");
+}
+
+// Children named twice make more pairs than a chunk has records for: refused, not written past its region.
+TEST(BreedHalves, ChildrenNamedTwiceBeyondTheRecordsAreRefused) {
+    auto backend = pe::make_vulkan_backend(std::nullopt);
+    Bred b = ready_batch(*backend);
+    std::vector<pe::ChildRecord> repeated(2000, b.children[0]);   // one lone-child pair each
+    std::vector<float> costs(repeated.size());
+    expect_refused([&] { backend->breed(*b.batch, 1, repeated, costs); }, "more pairs than slots in a chunk");
+}
+
 pe::ga::Config islands_config() {
     pe::ga::Config config;
     config.population = 30;
@@ -110,20 +135,24 @@ pe::ga::Config islands_config() {
 
 // A Vulkan backend made with POPENGINE_VULKAN_OVERLAP set to `value`.
 std::unique_ptr<pe::Backend> vulkan_with_overlap(const char* value) {
+    struct UnsetAtReturn {
+        ~UnsetAtReturn() { unsetenv("POPENGINE_VULKAN_OVERLAP"); }
+    } unset;
     setenv("POPENGINE_VULKAN_OVERLAP", value, 1);
-    auto backend = pe::make_vulkan_backend(std::nullopt);
-    unsetenv("POPENGINE_VULKAN_OVERLAP");
-    return backend;
+    return pe::make_vulkan_backend(std::nullopt);
 }
 
-// lavapipe is a CPU device: by default one submission a generation; with the variable set, two halves.
+// lavapipe is a CPU device: by default one submission a generation; with the variable set, two halves; any
+// other value is refused.
 TEST(BreedHalves, OnlyAGpuOverlapsUnlessTheVariableSaysSo) {
+    unsetenv("POPENGINE_VULKAN_OVERLAP");
     auto chosen = pe::make_vulkan_backend(std::nullopt);
     const std::string device = chosen->device_description();
     EXPECT_EQ(chosen->breeds_apart_from_host(), device.find("(CPU,") == std::string::npos) << device;
     EXPECT_TRUE(vulkan_with_overlap("1")->breeds_apart_from_host());
     EXPECT_FALSE(vulkan_with_overlap("0")->breeds_apart_from_host());
     EXPECT_FALSE(pe::make_cpu_backend(0)->breeds_apart_from_host());
+    expect_refused([] { vulkan_with_overlap("yes"); }, "POPENGINE_VULKAN_OVERLAP is 'yes'; expected 1");
 }
 
 // The engine in two halves (two breed calls a generation) gets, bit for bit, what it gets in one submission a
@@ -161,14 +190,16 @@ TEST(SequenceSubmit, IsWaitedForOnceAndNotResubmittedBeforeThat) {
     sequence.submit();   // destroyed while pending: the destructor waits
 }
 
-// Device time with submissions that overlap: each tick some submission ran counts once.
+// Device time with submissions that overlap, finished in either order: each tick some submission ran counts once.
 TEST(SequenceSubmit, OverlappingSubmissionsCountTheirTicksOnce) {
-    std::uint64_t busy_until = 0;
-    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 100, 200), 100u);
-    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 150, 260), 60u);    // overlaps the first's last 50
-    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 170, 240), 0u);     // inside what ran already
-    EXPECT_EQ(pe::vk::uncounted_ticks(busy_until, 300, 310), 10u);    // after a gap
-    EXPECT_EQ(busy_until, 310u);
+    pe::vk::BusyTicks busy;
+    EXPECT_EQ(busy.add(100, 200), 100u);
+    EXPECT_EQ(busy.add(150, 260), 60u);    // overlaps the first's last 50
+    EXPECT_EQ(busy.add(170, 240), 0u);     // inside what ran already
+    EXPECT_EQ(busy.add(300, 310), 10u);    // after a gap
+    EXPECT_EQ(busy.add(400, 500), 100u);   // a second half waited for before the first half...
+    EXPECT_EQ(busy.add(350, 450), 50u);    // ...that started earlier
+    EXPECT_EQ(busy.add(250, 420), 80u);    // 170 long, of which 250-260, 300-310 and 350-420 ran already
 }
 
 }  // namespace

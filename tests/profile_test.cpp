@@ -85,6 +85,7 @@ TEST_P(Profile, CountsTheOpsTheRunMadeAndFitsTheirTimesInItsWallTime) {
         if (!(Op(i) == Op::breed && backend->breeds_apart_from_host())) {
             EXPECT_LE(op.seconds, op.host_seconds + kSlackSeconds);
         }
+        EXPECT_LE(op.seconds, result.seconds + kSlackSeconds);
     }
     EXPECT_LE(sum(times, &pe::OpTime::host_seconds), result.seconds + kSlackSeconds);
     EXPECT_LE(sum(times, &pe::OpTime::seconds), result.seconds + kSlackSeconds);

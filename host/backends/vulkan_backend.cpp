@@ -35,8 +35,12 @@ std::uint64_t capped(const char* variable, std::uint64_t limit) {
 // instead (the tests run the halves on lavapipe; benchmarks compare both).
 bool overlaps_host_and_device(const vk::DeviceInfo& info) {
     const char* value = std::getenv("POPENGINE_VULKAN_OVERLAP");
-    if (value && *value) return std::strcmp(value, "0") != 0;
-    return info.type != VK_PHYSICAL_DEVICE_TYPE_CPU;
+    if (!value || !*value) return info.type != VK_PHYSICAL_DEVICE_TYPE_CPU;
+    if (std::strcmp(value, "0") != 0 && std::strcmp(value, "1") != 0) {
+        throw InputError(std::string("POPENGINE_VULKAN_OVERLAP is '") + value +
+                         "'; expected 1 (two halves) or 0 (one submission)");
+    }
+    return std::strcmp(value, "1") == 0;
 }
 
 // A buffer is indexed by 32-bit float indices in the shaders: at most 16 GiB.
@@ -107,7 +111,8 @@ public:
     vk::Buffer gene_ranges;
     vk::Buffer chosen;                          // write_initial_population's candidate per slot
     vk::Buffer children;                        // pair records (kPairRecordBytes), a region per chunk
-    std::vector<std::uint64_t> children_offset; // where each chunk's region starts, in 16-byte units
+    std::vector<std::uint64_t> children_offset; // where each chunk's region starts, in 16-byte units; then the end
+    std::uint64_t flush_unit = 0;               // bytes: a record, or nonCoherentAtomSize where that is larger
     std::uint64_t dispatch_stride = 0;
     std::map<std::uint32_t, std::unique_ptr<vk::Sequence>> score_sequences;   // by round
     std::unique_ptr<vk::Sequence> write_sequence;
@@ -256,12 +261,16 @@ public:
         vb.chosen = vk::Buffer(context_, batch.layout().slots() * 4, vk::MemoryUse::upload);
 
         const std::uint64_t alignment = std::max<std::uint64_t>(16, context_.device_info().min_storage_buffer_offset_alignment);
+        // A record a slot, and room for half 1's start rounded up to a flush unit (write_pair_records).
+        vb.flush_unit = std::max<std::uint64_t>(kPairRecordBytes, context_.device_info().non_coherent_atom_bytes);
         std::uint64_t records = 0;
         vb.children_offset.clear();
         for (const TileChunk& chunk : vb.plan.chunks) {
             vb.children_offset.push_back(records);
-            records += round_up(std::uint64_t(chunk.tiles) * batch.layout().tile_width * kPairRecordBytes, alignment) / 16;
+            const std::uint64_t bytes = std::uint64_t(chunk.tiles) * batch.layout().tile_width * kPairRecordBytes;
+            records += round_up(bytes + vb.flush_unit, alignment) / 16;
         }
+        vb.children_offset.push_back(records);
         vb.children = vk::Buffer(context_, records * 16, vk::MemoryUse::upload);
         vb.dispatch_stride = round_up(sizeof(shaders::GaBreedDispatch), alignment);
         for (VulkanBatch::BreedHalf& half : vb.breed_halves) {
@@ -589,16 +598,21 @@ private:
 
     // Each pair goes to the chunk that holds its first child (a chunk has a record for each of its slots), its
     // slots relative to the segment (buffer) that holds its population; then each chunk's dispatch counts.
-    // Half 1's records follow half 0's in each chunk's region: their pairs have distinct first children in it,
-    // so both fit its record a slot.
+    // Half 1's records follow half 0's in each chunk's region, from the next flush unit (the host never writes
+    // into a unit the device may be reading); distinct first children make both fit its record a slot, and
+    // children named twice, which would not, are refused.
     void write_pair_records(VulkanBatch& batch, const std::vector<BredPair>& pairs, std::uint32_t generation,
                             std::uint32_t half_index) {
         const TileLayout& layout = batch.layout();
         const std::vector<TileChunk>& chunks = batch.plan.chunks;
         auto* records = static_cast<std::uint32_t*>(batch.children.mapped());
         VulkanBatch::BreedHalf& half = batch.breed_halves[half_index];
-        const std::vector<std::uint32_t> first =
-            half_index == 0 ? std::vector<std::uint32_t>(chunks.size(), 0) : batch.breed_halves[0].pair_counts;
+        std::vector<std::uint32_t> first(chunks.size(), 0);
+        for (std::size_t k = 0; half_index == 1 && k < chunks.size(); ++k) {
+            const std::uint64_t region = batch.children_offset[k] * 16;
+            const std::uint64_t end = region + std::uint64_t(batch.breed_halves[0].pair_counts[k]) * kPairRecordBytes;
+            first[k] = std::uint32_t((round_up(end, batch.flush_unit) - region) / kPairRecordBytes);
+        }
         std::vector<std::uint32_t>& counts = half.pair_counts;
         counts.assign(chunks.size(), 0);
         for (const BredPair& pair : pairs) {
@@ -608,6 +622,11 @@ private:
                                        chunks.begin() - 1);
             const std::uint64_t segment_slot = (chunks[k].first_tile - chunks[k].first_tile_in_segment) * layout.tile_width;
             auto slot = [&](std::uint32_t c) { return std::uint32_t(layout.slot(pair.population, c) - segment_slot); };
+            const std::uint64_t capacity =
+                (batch.children_offset[k + 1] - batch.children_offset[k]) * 16 / kPairRecordBytes;
+            if (first[k] + counts[k] >= capacity) {
+                throw InputError("breed: more pairs than slots in a chunk (a child named twice?)");
+            }
             std::uint32_t* record =
                 records + (batch.children_offset[k] * 16 + std::uint64_t(first[k] + counts[k]++) * kPairRecordBytes) / 4;
             record[0] = slot(pair.first_child);
@@ -643,9 +662,7 @@ private:
                                             batch.costs.device_address() + segment_tile * batch.slot_tile_bytes(),
                                             static_cast<std::uint32_t>(segment_tile), layout.tiles_per_population,
                                             std::uint32_t(batch.ga.seed), std::uint32_t(batch.ga.seed >> 32)};
-            const std::uint64_t capacity = (k + 1 < batch.children_offset.size() ? batch.children_offset[k + 1]
-                                                                                  : batch.children.size() / 16) -
-                                           batch.children_offset[k];
+            const std::uint64_t capacity = batch.children_offset[k + 1] - batch.children_offset[k];
             const vk::BufferRange bindings[] = {
                 {&batch.target_rows},
                 {&batch.row_of_population},

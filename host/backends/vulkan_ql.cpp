@@ -296,8 +296,9 @@ private:
     // A run given no tables starts from Q = 0: the zeroing goes into the first submit that uses the tables (the
     // first advance, whose learning time then holds one store per Q value, or a read before it), so that a
     // one-shot learn_ql is one submit.
-    void record_zeroing(vk::Sequence& sequence) {
-        if (zeroed_) return;
+    // Returns whether it recorded any: the caller marks the tables zeroed once that submit has run.
+    bool record_zeroing(vk::Sequence& sequence) {
+        if (zeroed_) return false;
         for (const RowRange& rows : plan_.zeroing) {
             Push zero = shared_push();
             zero.first_frame = rows.first;
@@ -305,7 +306,7 @@ private:
             zero.flags = kZeroRows;
             dispatch_chunks(sequence, pipeline_, plan_, problem_, device_, chunks_, zero);
         }
-        zeroed_ = true;
+        return true;
     }
 
     // The start tables into each chunk's lane-interleaved workgroups.
@@ -322,7 +323,7 @@ private:
     // Every slice of iterations [first, end), in one submit.
     double learn_iterations(std::uint32_t first, std::uint32_t end) override {
         vk::Sequence sequence(context_);
-        record_zeroing(sequence);
+        const bool zeroes = record_zeroing(sequence);
         const QlSchedule& schedule = this->schedule();
         Push push = shared_push();
         for (std::uint32_t i = first; i < end; ++i) {
@@ -338,6 +339,7 @@ private:
         }
         const auto start = std::chrono::steady_clock::now();
         sequence.run();
+        if (zeroes) zeroed_ = true;
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         if (auto ns = sequence.last_run_device_ns()) add_device_seconds(*ns * 1e-9);
         return seconds;
@@ -378,6 +380,7 @@ private:
             vk::Sequence sequence(context_);
             record_zeroing(sequence);
             sequence.run();
+            zeroed_ = true;
         }
         std::vector<float> tables(std::size_t(schedule().characters) * problem_.transforms * problem_.frames *
                                       problem_.max_actions, 0.0f);

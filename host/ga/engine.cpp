@@ -416,9 +416,20 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
     const auto costs_of = [&](std::size_t h) {
         return std::span(child_costs_).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
     };
-    for (std::size_t h = 0; h < halves; ++h) {
-        pair(running, bounds[h], bounds[h + 1]);
-        if (!running.empty()) backend_.start_breed(*batch_, std::uint32_t(h), generation_, children_of(h), costs_of(h));
+    std::uint32_t started = 0;
+    try {
+        for (; started < halves; ++started) {
+            pair(running, bounds[started], bounds[started + 1]);
+            if (!running.empty()) backend_.start_breed(*batch_, started, generation_, children_of(started), costs_of(started));
+        }
+    } catch (...) {
+        // Half 0 is in flight when pairing or starting half 1 fails: finished, so that the batch takes calls again
+        // (a failure of that wait too leaves the first error to report).
+        try {
+            if (started == 1 && !running.empty()) backend_.finish_breed(*batch_, 0);
+        } catch (...) {
+        }
+        throw;
     }
     for (std::size_t h = 0; h < halves; ++h) {
         if (!running.empty()) backend_.finish_breed(*batch_, std::uint32_t(h));

@@ -248,6 +248,7 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
     info.api_version = properties.properties.apiVersion;
     info.max_storage_buffer_range = limits.maxStorageBufferRange;
     info.min_storage_buffer_offset_alignment = limits.minStorageBufferOffsetAlignment;
+    info.non_coherent_atom_bytes = limits.nonCoherentAtomSize;
     info.max_workgroup_count_x = limits.maxComputeWorkGroupCount[0];
     info.max_workgroup_invocations = limits.maxComputeWorkGroupInvocations;
     info.max_shared_memory_bytes = limits.maxComputeSharedMemorySize;
@@ -678,7 +679,9 @@ Sequence::Sequence(Context& context) : context_(context) {
 
 Sequence::~Sequence() {
     const Functions& fn = context_.fn();
-    // A command buffer is freed only once the device is done with it; a failed wait has nothing left to report.
+    // A command buffer is freed only once the device is done with it: a hung one is left to the device, and a
+    // lost device's wait has nothing left to report.
+    if (hung_) return;
     if (pending_) fn.vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, kFenceTimeoutNs);
     if (recording_) fn.vkEndCommandBuffer(commands_);
     fn.vkDestroyFence(context_.device(), fence_, nullptr);
@@ -755,7 +758,7 @@ Sequence& Sequence::copy(const Buffer& source, VkDeviceSize source_offset, const
 
 void Sequence::submit() {
     const Functions& fn = context_.fn();
-    if (pending_) throw Error("Vulkan: a Sequence was submitted again before its last submission was waited for");
+    if (pending_ || hung_) throw Error("Vulkan: a Sequence was submitted again before its last submission finished");
     if (recording_) {
         // The host reads results after the fence: make every write of the recording visible to it.
         VkMemoryBarrier to_host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
@@ -778,10 +781,12 @@ void Sequence::wait() {
     if (!pending_) throw Error("Vulkan: wait() on a Sequence that was not submitted");
     const Functions& fn = context_.fn();
     const VkResult waited = fn.vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, kFenceTimeoutNs);
-    pending_ = false;   // waited for, whatever the answer: a lost or hung device is not waited for twice
     if (waited == VK_TIMEOUT) {
+        // The device may still use the command buffer: it is neither resubmitted nor freed (nor waited for again).
+        hung_ = true;
         throw Error("Vulkan: the device did not finish a submission within 600 s (hung device)", VK_TIMEOUT);
     }
+    pending_ = false;
     check(waited, "vkWaitForFences");
     check(fn.vkResetFences(context_.device(), 1, &fence_), "vkResetFences");
     // After the reset, so that the injected fault leaves every Vulkan object valid.
@@ -816,13 +821,29 @@ void Context::add_device_time(const std::array<std::uint64_t, 2>& stamps) {
         device_ns_ += static_cast<double>((stamps[1] - stamps[0]) & mask) * tick_ns;
         return;
     }
-    device_ns_ += static_cast<double>(uncounted_ticks(busy_until_, stamps[0], stamps[1])) * tick_ns;
+    device_ns_ += static_cast<double>(busy_ticks_.add(stamps[0], stamps[1])) * tick_ns;
 }
 
-std::uint64_t uncounted_ticks(std::uint64_t& busy_until, std::uint64_t start, std::uint64_t end) {
-    const std::uint64_t from = std::max(start, busy_until);
-    busy_until = std::max(busy_until, end);
-    return end > from ? end - from : 0;
+std::uint64_t BusyTicks::add(std::uint64_t start, std::uint64_t end) {
+    if (end <= start) return 0;
+    std::uint64_t covered = 0;
+    for (auto [first, last] : recent_) {
+        if (first < end && start < last) covered += std::min(end, last) - std::max(start, first);
+    }
+    // Merge the new interval into the disjoint, start-ordered list; keep the latest few.
+    recent_.push_back({start, end});
+    std::sort(recent_.begin(), recent_.end());
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> merged;
+    for (const auto& interval : recent_) {
+        if (!merged.empty() && interval.first <= merged.back().second) {
+            merged.back().second = std::max(merged.back().second, interval.second);
+        } else {
+            merged.push_back(interval);
+        }
+    }
+    if (merged.size() > kRecent) merged.erase(merged.begin(), merged.end() - kRecent);
+    recent_ = std::move(merged);
+    return end - start - covered;
 }
 
 }  // namespace pe::vk

@@ -37,6 +37,7 @@ struct DeviceInfo {
     std::uint32_t api_version = 0;
     std::uint64_t max_storage_buffer_range = 0;
     std::uint64_t min_storage_buffer_offset_alignment = 0;
+    std::uint64_t non_coherent_atom_bytes = 0;   // the granularity of flush and invalidate
     std::uint32_t max_workgroup_count_x = 0;
     std::uint32_t max_workgroup_invocations = 0;
     std::uint32_t max_shared_memory_bytes = 0;
@@ -143,6 +144,18 @@ struct Pipeline {
     VkPipeline pipeline = VK_NULL_HANDLE;
 };
 
+// Device time of submissions that may overlap (a breed's two halves on a GPU) and finish in either order:
+// add() returns the ticks of a submission's [start, end) that no recent one covered, so each counts once.
+// Recent: the last kRecent disjoint stretches, more than the submissions in flight at once.
+class BusyTicks {
+public:
+    std::uint64_t add(std::uint64_t start, std::uint64_t end);
+
+private:
+    static constexpr std::size_t kRecent = 8;
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> recent_;   // disjoint, by start
+};
+
 class Context {
 public:
     struct Options {
@@ -203,14 +216,10 @@ private:
     friend class Sequence;   // adds each run's device time
     void add_device_time(const std::array<std::uint64_t, 2>& stamps);   // a run's start and end ticks
     double device_ns_ = 0;
-    std::uint64_t busy_until_ = 0;   // the latest end tick added
+    BusyTicks busy_ticks_;
     std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
     std::unique_ptr<PipelineCache> pipeline_cache_;
 };
-
-// The ticks of a submission's [start, end) not yet counted, where `busy_until` is the latest end counted so far
-// (and moves on): submissions that overlapped, a breed's two halves on a GPU, count once.
-std::uint64_t uncounted_ticks(std::uint64_t& busy_until, std::uint64_t start, std::uint64_t end);
 
 // Dispatches and barriers recorded once into one command buffer, submitted as often as needed: run() submits and
 // waits; submit() returns at once, so that the host works while the device runs, and wait() then waits for it.
@@ -253,6 +262,7 @@ private:
     VkFence fence_ = VK_NULL_HANDLE;
     bool recording_ = true;
     bool pending_ = false;
+    bool hung_ = false;   // its wait timed out: the device may still hold it
     bool ran_ = false;
 };
 
