@@ -97,7 +97,9 @@ TEST(SpirvPrecise, NoMultiplyAndAddPairIsLeftFusable) {
                 EXPECT_TRUE(module.no_contraction.count(operand)) << name << ": product %" << operand;
             }
         }
-        if (name != "walk/cost") EXPECT_GT(pairs, 0u) << name << ": no multiply-add found, so the check saw nothing";
+        if (name != "walk/cost") {
+            EXPECT_GT(pairs, 0u) << name << ": no multiply-add found, so the check saw nothing";
+        }
     }
 }
 
