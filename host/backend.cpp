@@ -163,16 +163,15 @@ void Backend::start_breed(Batch& batch, std::uint32_t half, std::uint32_t genera
             throw InputError("start_breed: half 1 starts only while half 0 of generation " +
                              std::to_string(generation) + " is in flight");
         }
-        const bool follows = !in_flight[0].has_children || children.empty() ||
-                             children.front().population > in_flight[0].last_population;
-        if (!follows) {
+        const std::optional<std::uint32_t> last = in_flight[0].last_population;
+        if (last && !children.empty() && children.front().population <= *last) {
             throw InputError("start_breed: half 1's populations must follow half 0's (the last is " +
-                             std::to_string(in_flight[0].last_population) + ")");
+                             std::to_string(*last) + ")");
         }
     }
     check_children(batch, children, child_costs);
     submit_breed(batch, half, generation, children, child_costs);
-    in_flight[half] = {true, generation, children.empty() ? 0 : children.back().population, !children.empty()};
+    in_flight[half] = {true, generation, children.empty() ? std::nullopt : std::optional(children.back().population)};
 }
 
 void Backend::finish_breed(Batch& batch, std::uint32_t half) {

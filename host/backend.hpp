@@ -101,8 +101,7 @@ private:
     struct BreedInFlight {
         bool started = false;
         std::uint32_t generation = 0;
-        std::uint32_t last_population = 0;   // of its children; none where it has no children
-        bool has_children = false;
+        std::optional<std::uint32_t> last_population;   // of its children, where it has any
     };
     std::array<BreedInFlight, 2> breeds_in_flight_{};
 

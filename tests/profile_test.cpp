@@ -66,7 +66,9 @@ TEST_P(Profile, CountsTheOpsTheRunMadeAndFitsTheirTimesInItsWallTime) {
     const pe::OpTimes times = backend->op_times();
 
     EXPECT_EQ(times.clock, GetParam() == "cpu" ? "host timer" : "device timestamps");
-    if (GetParam() == "vulkan_halves") ASSERT_TRUE(backend->breeds_apart_from_host());
+    if (GetParam() == "vulkan_halves") {
+        ASSERT_TRUE(backend->breeds_apart_from_host());
+    }
     EXPECT_EQ(times[Op::init].calls, config.oversample + 1u);
     EXPECT_EQ(times[Op::breed].calls, breed_calls(*backend, config));
     EXPECT_EQ(times[Op::migrate].calls, config.max_generations / config.islands.period);

@@ -405,34 +405,33 @@ void Engine::pair(const std::vector<std::uint32_t>& running, std::size_t begin, 
 // while the device breeds the first, and ranks the first while the device breeds the second. Populations are
 // independent, so the halves change no result.
 void Engine::breed(const std::vector<std::uint32_t>& running) {
+    if (running.empty()) return;
     const std::size_t per_population = config_.children();
     children_.resize(running.size() * per_population);
     child_costs_.resize(children_.size());
     const std::size_t halves = backend_.breeds_apart_from_host() && running.size() >= 2 ? 2 : 1;
     const std::size_t bounds[3] = {0, halves == 2 ? running.size() / 2 : running.size(), running.size()};
-    const auto children_of = [&](std::size_t h) {
-        return std::span(children_).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
-    };
-    const auto costs_of = [&](std::size_t h) {
-        return std::span(child_costs_).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
+    const auto half_of = [&](auto& values, std::size_t h) {
+        return std::span(values).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
     };
     std::uint32_t started = 0;
     try {
         for (; started < halves; ++started) {
             pair(running, bounds[started], bounds[started + 1]);
-            if (!running.empty()) backend_.start_breed(*batch_, started, generation_, children_of(started), costs_of(started));
+            backend_.start_breed(*batch_, started, generation_, half_of(children_, started),
+                                 half_of(child_costs_, started));
         }
     } catch (...) {
         // Half 0 is in flight when pairing or starting half 1 fails: finished, so that the batch takes calls again
         // (a failure of that wait too leaves the first error to report).
         try {
-            if (started == 1 && !running.empty()) backend_.finish_breed(*batch_, 0);
+            if (started == 1) backend_.finish_breed(*batch_, 0);
         } catch (...) {
         }
         throw;
     }
     for (std::size_t h = 0; h < halves; ++h) {
-        if (!running.empty()) backend_.finish_breed(*batch_, std::uint32_t(h));
+        backend_.finish_breed(*batch_, std::uint32_t(h));
         for_each_population(backend_.threads(), bounds[h + 1] - bounds[h], [&](std::size_t i, ThreadPool* sort_pool) {
             take_children(running, bounds[h] + i, sort_pool);
         });

@@ -830,19 +830,19 @@ std::uint64_t BusyTicks::add(std::uint64_t start, std::uint64_t end) {
     for (auto [first, last] : recent_) {
         if (first < end && start < last) covered += std::min(end, last) - std::max(start, first);
     }
-    // Merge the new interval into the disjoint, start-ordered list; keep the latest few.
-    recent_.push_back({start, end});
-    std::sort(recent_.begin(), recent_.end());
-    std::vector<std::pair<std::uint64_t, std::uint64_t>> merged;
-    for (const auto& interval : recent_) {
-        if (!merged.empty() && interval.first <= merged.back().second) {
-            merged.back().second = std::max(merged.back().second, interval.second);
+    // Merged into the disjoint, start-ordered list in place (no allocation once it holds kRecent + 1); the
+    // latest few kept.
+    recent_.insert(std::upper_bound(recent_.begin(), recent_.end(), std::pair(start, end)), {start, end});
+    std::size_t kept = 0;
+    for (std::size_t i = 1; i < recent_.size(); ++i) {
+        if (recent_[i].first <= recent_[kept].second) {
+            recent_[kept].second = std::max(recent_[kept].second, recent_[i].second);
         } else {
-            merged.push_back(interval);
+            recent_[++kept] = recent_[i];
         }
     }
-    if (merged.size() > kRecent) merged.erase(merged.begin(), merged.end() - kRecent);
-    recent_ = std::move(merged);
+    recent_.resize(kept + 1);
+    if (recent_.size() > kRecent) recent_.erase(recent_.begin(), recent_.end() - kRecent);
     return end - start - covered;
 }
 
