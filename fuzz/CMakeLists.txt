@@ -16,7 +16,8 @@ target_link_options(bvh_fuzz PRIVATE ${POPENGINE_FUZZ_FLAGS})
 # (reached only after parsing succeeds, never by this target) is linked as built.
 add_executable(flags_fuzz flags_fuzz.cpp
   ${CMAKE_SOURCE_DIR}/host/cli/flags.cpp ${CMAKE_SOURCE_DIR}/host/cli/common_flags.cpp
-  ${CMAKE_SOURCE_DIR}/host/cli/ga.cpp ${CMAKE_SOURCE_DIR}/host/cli/ga_output.cpp ${CMAKE_SOURCE_DIR}/host/cli/ql.cpp)
+  ${CMAKE_SOURCE_DIR}/host/cli/ga.cpp ${CMAKE_SOURCE_DIR}/host/cli/ga_output.cpp ${CMAKE_SOURCE_DIR}/host/cli/ql.cpp
+  ${CMAKE_SOURCE_DIR}/host/cli/output_paths.cpp)
 target_link_libraries(flags_fuzz PRIVATE popengine_lib)
 target_compile_options(flags_fuzz PRIVATE ${POPENGINE_FUZZ_FLAGS})
 target_link_options(flags_fuzz PRIVATE ${POPENGINE_FUZZ_FLAGS})

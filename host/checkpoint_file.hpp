@@ -7,6 +7,7 @@
 #pragma once
 #include <cstdint>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -93,8 +94,12 @@ void put_reference(Writer& out, const motion::Reference& reference);
 // cannot be written.
 void write_file(const std::string& path, const Format& format, const std::string& payload);
 
-// The payload of a checkpoint file, its header checked. Throws InputError naming the file and the problem:
-// unreadable, not this kind of checkpoint, another version, truncated or corrupt (checksum).
+// Why `path` cannot be a checkpoint ("no such file", "it is a FIFO, not a checkpoint file"), or nothing.
+std::optional<std::string> not_a_checkpoint_file(const std::string& path);
+
+// The payload of a checkpoint file, its header checked before the payload is read. Throws InputError naming
+// the file and the problem: unreadable or no regular file, not this kind of checkpoint, another version,
+// truncated or corrupt (checksum).
 std::string read_payload(const std::string& path, const Format& format);
 
 }  // namespace pe::checkpoint

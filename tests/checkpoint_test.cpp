@@ -1,6 +1,7 @@
 // GA checkpoints: a run of 2K generations equals a run of K resumed for K more, bit for bit on each backend; a
 // checkpoint that is corrupt, truncated, of another version or from another run is refused with a clear message.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -67,10 +68,19 @@ void expect_identical(const pe::ga::Result& a, const pe::ga::Result& b) {
     EXPECT_EQ(a.evaluations, b.evaluations);
     EXPECT_EQ(a.bytes_to_backend, b.bytes_to_backend);
     EXPECT_EQ(a.bytes_from_backend, b.bytes_from_backend);
+    EXPECT_EQ(a.migrants_moved, b.migrants_moved);
+    EXPECT_EQ(a.migrants_sent, b.migrants_sent);
+    EXPECT_EQ(a.migrants_received, b.migrants_received);
 }
 
-void resume_equals_uninterrupted(pe::Backend& backend, const fs::path& folder) {
+void resume_equals_uninterrupted(pe::Backend& backend, const fs::path& folder, std::uint32_t islands = 1) {
     const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
+    auto config = [&](std::uint32_t generations) {
+        Config c = ::config(generations);
+        c.islands.islands = islands;
+        c.islands.period = 1;
+        return c;
+    };
     Config whole = config(2 * kK);
     whole.checkpoint_path = (folder / "whole.ckpt").string();
     whole.checkpoint_every = kK;
@@ -87,6 +97,9 @@ void resume_equals_uninterrupted(pe::Backend& backend, const fs::path& folder) {
     second.checkpoint_path = (folder / "resumed.ckpt").string();
     const pe::ga::Result resumed = pe::ga::run(backend, reference, second);
     expect_identical(uninterrupted, resumed);
+    if (islands > 1) {
+        EXPECT_GT(uninterrupted.migrants_moved, 0u) << "the islands exchanged migrants";
+    }
     // The final states, genes included, are the same bytes.
     EXPECT_EQ(read_file(folder / "resumed.ckpt"), read_file(folder / "whole.ckpt"));
 }
@@ -99,6 +112,12 @@ TEST_F(Checkpoints, ResumedRunEqualsTheUninterruptedOneOnTheCpu) {
 TEST_F(Checkpoints, ResumedRunEqualsTheUninterruptedOneOnVulkan) {
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
     resume_equals_uninterrupted(*vulkan, folder_);
+}
+
+// Issue 27: a resumed run counted only the migrants moved after the checkpoint (25 where the whole run moved 50).
+TEST_F(Checkpoints, AResumedIslandRunCountsEveryMigrant) {
+    auto cpu = pe::make_cpu_backend(0);
+    resume_equals_uninterrupted(*cpu, folder_, 2);
 }
 
 TEST_F(Checkpoints, WriteReplacesTheFileAndLeavesNoTemporary) {
@@ -142,7 +161,7 @@ TEST_F(Checkpoints, DamagedOrForeignCheckpointsAreRefused) {
     refused(good.substr(0, good.size() - 7), same, "is truncated or extended");
     std::string version = good;
     version[8] = 1;   // the version follows the 8-byte magic
-    refused(version, same, "has format version 1; this popengine reads version 3");
+    refused(version, same, "has format version 1; this popengine reads version " + std::to_string(pe::ga::kCheckpointVersion));
     refused("not a checkpoint at all, but long enough to hold a header", same, "is not a popengine GA checkpoint");
     Config other_seed = same;
     other_seed.seed = 78;
@@ -155,6 +174,20 @@ TEST_F(Checkpoints, DamagedOrForeignCheckpointsAreRefused) {
     refused(good, other_islands, "comes from another configuration or reference motion");
     Config fewer_generations = config(kK - 1);
     refused(good, fewer_generations, "is at generation 3, beyond the maximum generations MI 2");
+
+    // The header's size is checked against the file's before anything is read past it.
+    std::string huge = good.substr(0, 32);
+    huge[16] = 0, huge[20] = 1;   // payload length 2^32 + ...: bytes 16-23, little-endian
+    refused(huge, same, "is truncated or extended: its header announces");
+    ASSERT_EQ(::mkfifo(path("pipe").c_str(), 0644), 0);
+    Config fifo = same;
+    fifo.resume_from = path("pipe");
+    try {
+        pe::ga::run(*cpu, reference, fifo);
+        ADD_FAILURE() << "a FIFO was read as a checkpoint";
+    } catch (const pe::InputError& error) {
+        EXPECT_NE(std::string(error.what()).find("it is a FIFO, not a checkpoint file"), std::string::npos) << error.what();
+    }
 
     Config missing = same;
     missing.resume_from = path("missing.ckpt");

@@ -1,6 +1,6 @@
-// What the commands promise about their outputs (README, Reliability): nothing popengine did not make is replaced
-// or removed. Each case of issue 13 (F1-F4, the stale temporaries, SIGINT/SIGTERM) is run as a user would, and the
-// user's files and folders are compared byte for byte afterwards.
+// What the commands promise about their outputs (docs/reliability.md, Outputs): nothing popengine did not make is
+// replaced or removed. Each case of issue 13 (F1-F4, the stale temporaries, SIGINT/SIGTERM) is run as a user would,
+// and the user's files and folders are compared byte for byte afterwards.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
@@ -188,7 +188,8 @@ TEST(CliOutputs, QlKeepsItsEarlierResultsWhenWritingFails) {   // F4
     const int status = std::system(command.c_str());
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_NE(WEXITSTATUS(status), 0) << read_all(log);
-    EXPECT_NE(read_all(log).find("cannot write"), std::string::npos) << read_all(log);
+    EXPECT_NE(read_all(log).find("cannot write q_tables.csv of --out " + out.string()), std::string::npos) << read_all(log);
+    EXPECT_EQ(read_all(log).find(".partial-"), std::string::npos) << "the staging folder is gone: " << read_all(log);
     fs::remove(log);
     EXPECT_EQ(snapshot(out), before) << "the earlier results are untouched";
     EXPECT_EQ(names_in(folder.path()), std::vector<std::string>{"ql"}) << "no temporary is left beside them";
@@ -206,17 +207,24 @@ TEST(CliOutputs, StaleTemporariesOfDeadProcessesAreRemoved) {   // debris of kil
     pe::test::TemporaryFolder folder("out_stale");
     const fs::path json = folder.path() / "g.json";
     const fs::path results = folder.path() / "results";
-    write(folder.path() / ("g.json.tmp" + dead_pid()), "half a result");
-    write(folder.path() / ("g.json.tmp" + std::to_string(::getppid())), "a live process's temporary");
-    fs::create_directories(folder.path() / ("results.partial-" + dead_pid()));
-    write(folder.path() / ("results.partial-" + dead_pid()) / ".popengine-results", "");
-    const fs::path unmarked = folder.path() / ("results.previous-" + dead_pid());
+    const std::string random = "-0123456789ab";   // a temporary's name: OUTPUT.tmpPID-R (12 hex digits)
+    write(folder.path() / ("g.json.tmp" + dead_pid() + random), "half a result");
+    write(folder.path() / ("g.json.tmp" + std::to_string(::getppid()) + random), "a live process's temporary");
+    write(folder.path() / ("g.json.tmp" + dead_pid()), "not a name popengine makes: kept");
+    const fs::path staging = folder.path() / ("results.partial-" + dead_pid() + random);
+    fs::create_directories(staging);
+    write(staging / ".popengine-results",
+          "popengine results: popengine replaces this folder whole while it holds only these files\n");
+    write(staging / "summary.json", "half a summary");
+    const fs::path unmarked = folder.path() / ("results.previous-" + dead_pid() + random);
     fs::create_directories(unmarked);
     write(unmarked / "user.txt", "not popengine's: kept");
     ASSERT_EQ(run_cli(kQuickGa + " --out " + json.string()).exit_code, 0);
     ASSERT_EQ(run_cli(kQuickLearn + " --out " + results.string()).exit_code, 0);
-    const std::vector<std::string> expected = {"g.json", "g.json.tmp" + std::to_string(::getppid()), "results",
-                                               "results.previous-" + dead_pid()};
+    std::vector<std::string> expected = {"g.json", "g.json.tmp" + dead_pid(),
+                                         "g.json.tmp" + std::to_string(::getppid()) + random, "results",
+                                         "results.previous-" + dead_pid() + random};
+    std::sort(expected.begin(), expected.end());
     EXPECT_EQ(names_in(folder.path()), expected);
     EXPECT_EQ(read_all(unmarked / "user.txt"), "not popengine's: kept");
 }

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <memory>
 
+#include "checkpoint_file.hpp"
 #include "cli/commands.hpp"
 #include "cli/common_flags.hpp"
 #include "cli/ga_output.hpp"
@@ -13,6 +14,7 @@
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bvh.hpp"
+#include "temporary_files.hpp"
 #if POPENGINE_HAVE_MPI
 #include "mpi/mpi_exchange.hpp"
 #endif
@@ -24,7 +26,7 @@ std::vector<Flag> ga_flags() {
     using Kind = Flag::Kind;
     return {
         {"population", Kind::integer, "320", "chromosomes per population, N", 4, 1e8},
-        {"keep", Kind::real, "0.5", "fraction kept by natural selection", 0, 1},
+        {"keep", Kind::real, "0.5", "fraction kept by natural selection", 0, 1, {}, Flag::Ends::open},
         {"oversample", Kind::integer, "2", "the first population is the best N of this many x N", 1, 100},
         {"pairing", Kind::text, "random", "top-bottom, random, rank-weighted, cost-weighted, tournament; a comma list or all"},
         {"mating", Kind::text, "blend", "crossover (two-point), uniform, blend; a comma list or all"},
@@ -79,7 +81,8 @@ std::vector<Value> parse_list(const Flags& flags, const std::string& flag, const
 void check_ga_paths(const Flags& flags, const std::string& out, const std::string& checkpoint, const std::string& resume) {
     std::vector<outputs::NamedPath> inputs = reference_inputs(flags);
     if (!resume.empty()) {
-        if (!std::filesystem::is_regular_file(resume)) throw InputError("popengine ga: --resume " + resume + ": no such file");
+        if (const auto problem = pe::checkpoint::not_a_checkpoint_file(resume))
+            throw InputError("popengine ga: --resume " + resume + ": " + *problem);
         // Resuming from the checkpoint being written continues it; any other checkpoint is an input to keep.
         if (checkpoint.empty() || outputs::resolved(resume) != outputs::resolved(checkpoint))
             inputs.push_back({"--resume", resume});
@@ -90,7 +93,6 @@ void check_ga_paths(const Flags& flags, const std::string& out, const std::strin
     for (const outputs::OutputPath& file : files) {
         outputs::check_output_file("ga", file.named);
         outputs::sweep_stale_temporaries(file.named.path);
-        outputs::SignalCleanup::instance().add_output_file(file.named.path);
     }
     if (!checkpoint.empty()) outputs::SignalCleanup::instance().add_checkpoint(checkpoint, flags.text("checkpoint"));
 }
@@ -181,8 +183,9 @@ int run_ga(int argc, char** argv) {
     Flags flags("ga", "The paper's GA controller: learns the reference's transformations; every setting and trial in one batch.",
                 join_flags(ga_flags(), problem_flags(), checkpoint_flags(), reference_flags(), backend_flags(),
                            std::vector<Flag>{{"out", Flag::Kind::text, "ga.json",
-                                              "results as JSON (written to a temporary name, then renamed); under "
-                                              "--mpi each rank writes NAME.rankR.json"},
+                                              "results as JSON (written to a temporary name, then renamed; a character "
+                                              "device or FIFO, such as /dev/null to discard them, is written through); "
+                                              "under --mpi each rank writes NAME.rankR.json"},
                                              {"mpi", Flag::Kind::toggle, "",
                                               "islands spread over the ranks of an MPI job (mpirun -np R popengine ga ...)"},
                                              {"profile", Flag::Kind::toggle, "",
@@ -203,9 +206,10 @@ int run_ga(int argc, char** argv) {
         config.exchange = exchange.get();
         const std::string rank = ".rank" + std::to_string(exchange->rank());
         const std::filesystem::path path = out;
-        out = (path.parent_path() / (path.stem().string() + rank + path.extension().string())).string();
+        // A device or FIFO (/dev/null) takes every rank's output as it is.
+        if (!is_written_through(out)) out = (path.parent_path() / (path.stem().string() + rank + path.extension().string())).string();
         // A checkpoint holds its rank's islands (its fingerprint names the rank): each rank writes and resumes F.rankR.
-        if (!checkpoint.empty()) checkpoint += rank;
+        if (!checkpoint.empty() && !is_written_through(checkpoint)) checkpoint += rank;
         if (!resume.empty()) resume += rank;
 #else
         throw InputError("popengine ga: --mpi: this popengine was built without MPI (scripts/install-mpi-deps.sh, then rebuild)");

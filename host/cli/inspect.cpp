@@ -12,6 +12,7 @@
 #include "motion/bundled.hpp"
 #include "motion/bvh.hpp"
 #include "motion/gait.hpp"
+#include "printable.hpp"
 
 namespace pe::cli {
 namespace {
@@ -21,7 +22,10 @@ const char* const kRoles[] = {"pelvis forward", "pelvis vertical", "left hip fle
 
 std::string channel_list(const motion::Joint& joint) {
     std::string text;
-    for (motion::Channel channel : joint.channels) text += (text.empty() ? "" : " ") + std::string(motion::channel_name(channel));
+    for (motion::Channel channel : joint.channels) {
+        if (!text.empty()) text += ' ';
+        text += motion::channel_name(channel);
+    }
     return text;
 }
 
@@ -46,13 +50,16 @@ std::string axis_text(const glm::vec3& v) {
     return text + ")";
 }
 
-Json cycles_json(const std::vector<std::uint32_t>& strikes, double frame_time) {
+Json cycles_json(const std::vector<std::uint32_t>& strikes, const motion::GaitAnalysis& gait, double frame_time) {
     Json cycles = Json::array();
     for (std::size_t i = 0; i + 1 < strikes.size(); ++i)
         cycles.push_back({{"start_row", strikes[i]}, {"end_row", strikes[i + 1]},
-                          {"seconds", (strikes[i + 1] - strikes[i]) * frame_time}});
+                          {"seconds", (strikes[i + 1] - strikes[i]) * frame_time},
+                          {"regular", gait.regular(double(strikes[i + 1]) - strikes[i])}});
     return cycles;
 }
+
+Json axis_json(const glm::vec3& v) { return {exact_float(v.x), exact_float(v.y), exact_float(v.z)}; }
 
 Json inspection_json(const std::string& source, const motion::Clip& clip, const motion::GaitAnalysis& gait) {
     Json joints = Json::array();
@@ -72,11 +79,16 @@ Json inspection_json(const std::string& source, const motion::Clip& clip, const 
     json["channels"] = clip.channel_count();
     json["joints"] = joints;
     json["t_pose_row_0"] = gait.t_pose_row_0;
-    json["up"] = {gait.up.x, gait.up.y, gait.up.z};
-    json["forward"] = {exact_float(gait.forward.x), exact_float(gait.forward.y), exact_float(gait.forward.z)};
+    json["pelvis"] = clip.joints[gait.legs.pelvis].name;
+    json["up"] = axis_json(gait.up);
+    json["up_method"] = gait.up_method;
+    json["forward"] = axis_json(gait.forward);
+    json["forward_method"] = gait.forward_method;
+    json["sagittal_plane_normal"] = axis_json(gait.lateral);
     json["heel_strikes"] = {{"left", gait.strikes.left}, {"right", gait.strikes.right}};
-    json["cycles"] = {{"left", cycles_json(gait.strikes.left, clip.frame_time)},
-                      {"right", cycles_json(gait.strikes.right, clip.frame_time)}};
+    json["median_stride_rows"] = gait.median_stride;
+    json["cycles"] = {{"left", cycles_json(gait.strikes.left, gait, clip.frame_time)},
+                      {"right", cycles_json(gait.strikes.right, gait, clip.frame_time)}};
     json["cycle"] = gait.cycle ? Json{{"start_row", gait.cycle->start_row}, {"end_row", gait.cycle->end_row},
                                       {"foot", gait.cycle->foot}}
                                : Json();
@@ -85,29 +97,37 @@ Json inspection_json(const std::string& source, const motion::Clip& clip, const 
     return json;
 }
 
-void print_strikes(const char* foot, const std::vector<std::uint32_t>& strikes, double frame_time) {
+void print_strikes(const char* foot, const std::vector<std::uint32_t>& strikes, const motion::GaitAnalysis& gait,
+                   double frame_time) {
     std::cout << "  " << foot << " heel strikes at rows:";
     for (std::uint32_t row : strikes) std::cout << " " << row;
     std::cout << (strikes.empty() ? " none" : "") << "\n";
-    for (std::size_t i = 0; i + 1 < strikes.size(); ++i)
-        std::cout << "    cycle " << strikes[i] << " to " << strikes[i + 1] << ": " << strikes[i + 1] - strikes[i]
-                  << " rows, " << (strikes[i + 1] - strikes[i]) * frame_time << " s\n";
+    for (std::size_t i = 0; i + 1 < strikes.size(); ++i) {
+        const std::uint32_t rows = strikes[i + 1] - strikes[i];
+        std::cout << "    cycle " << strikes[i] << " to " << strikes[i + 1] << ": " << rows << " rows, "
+                  << rows * frame_time << " s"
+                  << (gait.regular(rows) ? "" : "  (irregular: not within 25% of the median stride; not used)") << "\n";
+    }
 }
 
 void print_inspection(const std::string& source, const motion::Clip& clip, const motion::GaitAnalysis& gait) {
-    std::cout << source << ": " << clip.frame_count << " rows (0 to " << clip.frame_count - 1 << ") of "
+    std::cout << printable(source) << ": " << clip.frame_count << " rows (0 to " << clip.frame_count - 1 << ") of "
               << clip.channel_count() << " channels, frame time " << clip.frame_time << " s (" << 1 / clip.frame_time
               << " fps)\n"
               << "row 0: " << (gait.t_pose_row_0 ? "a T-pose, not motion (dropped)" : "motion (no T-pose)") << "\n"
-              << "up " << axis_text(gait.up) << ", walking direction " << axis_text(gait.forward) << "\n"
+              << "pelvis (the thighs' common ancestor): " << clip.joints[gait.legs.pelvis].name << "\n"
+              << "up " << axis_text(gait.up) << ": " << gait.up_method << "\n"
+              << "walking direction " << axis_text(gait.forward) << ": " << gait.forward_method << "\n"
+              << "sagittal plane: up and the walking direction (its normal " << axis_text(gait.lateral) << ")\n"
               << "joints:\n";
     for (std::size_t j = 0; j < clip.joints.size(); ++j)
         if (!clip.joints[j].end_site)
-            std::cout << std::string(2 + 2 * depth(clip, j), ' ') << clip.joints[j].name << "  ["
+            std::cout << std::string(2 + 2 * depth(clip, j), ' ') << printable(clip.joints[j].name) << "  ["
                       << channel_list(clip.joints[j]) << "]\n";
     std::cout << "gait (heel strike: the foot farthest ahead of the pelvis, Zeni et al. 2008):\n";
-    print_strikes("left", gait.strikes.left, clip.frame_time);
-    print_strikes("right", gait.strikes.right, clip.frame_time);
+    print_strikes("left", gait.strikes.left, gait, clip.frame_time);
+    print_strikes("right", gait.strikes.right, gait, clip.frame_time);
+    std::cout << "  median stride: " << gait.median_stride << " rows\n";
     if (gait.cycle)
         std::cout << "cycle popengine would use: rows " << gait.cycle->start_row << " to " << gait.cycle->end_row << " ("
                   << gait.cycle->foot << " foot; --cycle-start " << gait.cycle->start_row << " --cycle-end "
@@ -115,10 +135,12 @@ void print_inspection(const std::string& source, const motion::Clip& clip, const
     else
         std::cout << "cycle popengine would use: none found (give --cycle-start and --cycle-end)\n";
     std::cout << "channels popengine would use (--channels ";
-    for (std::size_t i = 0; i < gait.channels.size(); ++i) std::cout << (i ? "," : "") << gait.channels[i];
+    for (std::size_t i = 0; i < gait.channels.size(); ++i) std::cout << (i ? "," : "") << printable(gait.channels[i]);
     std::cout << "):\n";
-    for (std::size_t i = 0; i < gait.channels.size(); ++i) std::cout << "  " << kRoles[i] << ": " << gait.channels[i] << "\n";
-    for (const std::string& warning : gait.warnings) std::cout << "warning: " << warning << "\n";
+    for (std::size_t i = 0; i < gait.channels.size(); ++i) std::cout << "  " << kRoles[i] << ": " << printable(gait.channels[i]) << "\n";
+    for (const std::string& warning : gait.warnings) std::cout << "warning: " << printable(warning) << "\n";
+    if (!gait.cycle)
+        std::cout << "warning: no regular gait cycle found (a foot's two heel strikes within 25% of the median stride)\n";
 }
 
 }  // namespace
@@ -127,7 +149,8 @@ int run_inspect(int argc, char** argv) {
     Flags flags("inspect", "Shows a BVH walk as popengine reads it: joints, channels, frames, T-pose, heel strikes, "
                 "cycles and the channel mapping learn would use. Usage: popengine inspect [FILE.bvh] [--json]",
                 {{"json", Flag::Kind::toggle, "false", "print JSON instead of text"},
-                 {"frames", Flag::Kind::integer, "25", "frames F the cycle would be resampled to", 1, 10000}});
+                 {"frames", Flag::Kind::integer, "25", "frames F the cycle would be resampled to", 1, 10000},
+                 {"up", Flag::Kind::text, "", "the file's up axis (+x -x +y -y +z -z; default: found from the motion)"}});
     // The file is the one word that is not a flag: popengine inspect walk.bvh --json.
     const bool file_given = argc > 2 && argv[2][0] != '-';
     flags.parse(argc, argv, file_given ? 3 : 2);
@@ -139,7 +162,9 @@ int run_inspect(int argc, char** argv) {
     const motion::Clip clip = file_given ? motion::read_bvh_file(source) : motion::bundled_walk();
     motion::GaitAnalysis gait;
     try {
-        gait = motion::analyse_gait(clip, std::uint32_t(flags.integer("frames")));
+        const std::optional<glm::vec3> up =
+            flags.given("up") ? std::optional(motion::parse_axis(flags.text("up"), "--up")) : std::nullopt;
+        gait = motion::analyse_gait(clip, std::uint32_t(flags.integer("frames")), up);
     } catch (const InputError& error) {
         throw InputError(source + ": " + error.what());
     }

@@ -30,7 +30,10 @@ inline Json exact_floats(const std::vector<float>& values) {
     return array;
 }
 
-// Indented by two spaces, ending with a newline.
-inline void write_json(std::ostream& out, const Json& json) { out << json.dump(2) << '\n'; }
+// Indented by two spaces, ending with a newline; bytes that are no UTF-8 (a binary file's name or joint) are
+// written as U+FFFD rather than failing the whole file.
+inline void write_json(std::ostream& out, const Json& json) {
+    out << json.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+}
 
 }  // namespace pe::cli

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "backend.hpp"
+#include "checkpoint_file.hpp"
 #include "cli/commands.hpp"
 #include "cli/common_flags.hpp"
 #include "cli/flags.hpp"
@@ -60,8 +61,8 @@ void check_ql_paths(const Flags& flags, const ql::Config& config) {
     std::vector<outputs::NamedPath> inputs = reference_inputs(flags);
     const std::string& checkpoint = config.checkpoint_path;
     if (!config.resume_from.empty()) {
-        if (!std::filesystem::is_regular_file(config.resume_from))
-            throw InputError("popengine ql: --resume " + config.resume_from + ": no such file");
+        if (const auto problem = pe::checkpoint::not_a_checkpoint_file(config.resume_from))
+            throw InputError("popengine ql: --resume " + config.resume_from + ": " + *problem);
         // Resuming from the checkpoint being written continues it; any other checkpoint is an input to keep.
         if (checkpoint.empty() || outputs::resolved(config.resume_from) != outputs::resolved(checkpoint))
             inputs.push_back({"--resume", config.resume_from});
@@ -73,7 +74,6 @@ void check_ql_paths(const Flags& flags, const ql::Config& config) {
     if (checkpoint.empty()) return;
     outputs::check_output_file("ql", {"--checkpoint", checkpoint});
     outputs::sweep_stale_temporaries(checkpoint);
-    outputs::SignalCleanup::instance().add_output_file(checkpoint);
     outputs::SignalCleanup::instance().add_checkpoint(checkpoint, checkpoint);
 }
 
@@ -96,9 +96,9 @@ int run_ql(int argc, char** argv) {
                     {"characters", Kind::integer, "1", "B: characters learning at once", 1, 4e9},
                     {"iterations", Kind::integer, "20", "iterations; the greedy error is recorded after each", 1, 1e6},
                     {"steps", Kind::integer, "40", "steps (episodes through every frame) per iteration", 1, 1e6},
-                    {"alpha", Kind::real, "0.1", "learning rate, (0, 1]", 0, 1},
-                    {"gamma", Kind::real, "0.9", "discount, [0, 1)", 0, 1},
-                    {"lambda", Kind::real, "0.9", "eligibility trace decay, [0, 1]", 0, 1},
+                    {"alpha", Kind::real, "0.1", "learning rate", 0, 1, {}, Flag::Ends::open_min},
+                    {"gamma", Kind::real, "0.9", "discount", 0, 1, {}, Flag::Ends::open_max},
+                    {"lambda", Kind::real, "0.9", "eligibility trace decay", 0, 1},
                     {"epsilon-first", Kind::real, "0.1", "exploration rate of the first iteration", 0, 1},
                     {"epsilon-last", Kind::real, "0", "exploration rate of the last iteration (linear between)", 0, 1},
                     {"trace-cut", Kind::real, "0", "walk traces back only while (gamma*lambda)^k >= this (0: every trace)", 0, 1},
@@ -106,7 +106,8 @@ int run_ql(int argc, char** argv) {
                     {"rotation-actions", Kind::integer, "40", "actions of every other channel", 2, 1e6},
                     {"seed", Kind::integer, "1", "seed of the exploration's random numbers", 0, 9.2e18},
                     {"synthetic", Kind::toggle, "", "learn a synthetic walk of --frames frames instead of motion capture"},
-                    {"out", Kind::text, "", "results folder for errors.csv and greedy_motion.csv (and q_tables.csv), replaced whole"},
+                    {"out", Kind::text, "", "results folder for errors.csv and greedy_motion.csv (and q_tables.csv), replaced whole "
+                     "(a character device such as /dev/null takes every file, to discard them)"},
                     {"q-tables", Kind::toggle, "", "also write every learner's final Q table to q_tables.csv"},
                     {"checkpoint", Kind::text, "", "write the run's state to this file every --checkpoint-every iterations and at the end"},
                     {"checkpoint-every", Kind::integer, "10", "iterations between checkpoints", 1, 1e6},
@@ -170,8 +171,12 @@ int run_ql(int argc, char** argv) {
         if (config.keep_q_tables) write_q_tables(folder->file("q_tables.csv"), result);
         folder->commit();
         const std::filesystem::path out = flags.text("out");
-        std::cout << "wrote " << (out / "errors.csv").string() << ", " << (out / "greedy_motion.csv").string()
-                  << (config.keep_q_tables ? ", " + (out / "q_tables.csv").string() : "") << "\n";
+        if (folder->discards()) {
+            std::cout << "discarded the results (--out is a device)\n";
+        } else {
+            std::cout << "wrote " << (out / "errors.csv").string() << ", " << (out / "greedy_motion.csv").string()
+                      << (config.keep_q_tables ? ", " + (out / "q_tables.csv").string() : "") << "\n";
+        }
     }
     return 0;
 }

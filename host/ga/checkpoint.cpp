@@ -21,6 +21,9 @@ std::string payload_of(const Checkpoint& checkpoint) {
     out.put(checkpoint.evaluations);
     out.put(checkpoint.bytes_to_backend);
     out.put(checkpoint.bytes_from_backend);
+    out.put(checkpoint.migrants_moved);
+    out.put(checkpoint.migrants_sent);
+    out.put(checkpoint.migrants_received);
     for (const PopulationState& state : checkpoint.populations) {
         out.put(state.result.generations);
         out.put(state.result.best_cost);
@@ -35,6 +38,20 @@ std::string payload_of(const Checkpoint& checkpoint) {
     return out.bytes();
 }
 
+// A population's rank order names each of its slots once: the engine breeds over the slots it names last.
+void check_permutation(const std::string& path, std::uint32_t population, const std::vector<std::uint32_t>& order) {
+    std::vector<bool> named(order.size(), false);
+    for (std::uint32_t slot : order) {
+        if (slot >= order.size() || named[slot]) {
+            throw InputError("ga: the checkpoint " + path + " is inconsistent: population " +
+                             std::to_string(population) + "'s order is not a permutation of its " +
+                             std::to_string(order.size()) + " slots (slot " +
+                             std::to_string(slot) + (slot >= order.size() ? " is outside them)" : " appears twice)"));
+        }
+        named[slot] = true;
+    }
+}
+
 Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size_t bytes) {
     Reader in(kFormat, path, payload, bytes);
     Checkpoint checkpoint;
@@ -46,6 +63,9 @@ Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size
     checkpoint.evaluations = in.get<std::uint64_t>();
     checkpoint.bytes_to_backend = in.get<std::uint64_t>();
     checkpoint.bytes_from_backend = in.get<std::uint64_t>();
+    checkpoint.migrants_moved = in.get<std::uint64_t>();
+    checkpoint.migrants_sent = in.get<std::uint64_t>();
+    checkpoint.migrants_received = in.get<std::uint64_t>();
     // Each population takes at least its fixed fields: a count beyond the bytes left is refused before allocating.
     if (checkpoint.shape.populations > bytes / 32) in.malformed();
     checkpoint.populations.resize(checkpoint.shape.populations);
@@ -59,9 +79,7 @@ Checkpoint checkpoint_of(const std::string& path, const char* payload, std::size
             state.result.best_cost_curve.empty()) {
             in.malformed();
         }
-        for (std::uint32_t chromosome : state.order) {
-            if (chromosome >= checkpoint.shape.chromosomes) in.malformed();
-        }
+        check_permutation(path, std::uint32_t(&state - checkpoint.populations.data()), state.order);
     }
     const auto trials = in.get<std::uint64_t>();
     if (trials > bytes / 8) in.malformed();
@@ -133,6 +151,29 @@ std::uint64_t fingerprint(const Config& config, const Problem& problem) {
     out.put(problem.gene_range);
     out.put_vector(problem.data);
     return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
+}
+
+void check_resumable(const Checkpoint& checkpoint, const Config& config, std::uint64_t expected_fingerprint,
+                     const BatchShape& shape, std::uint32_t runs, std::size_t base_values) {
+    if (checkpoint.fingerprint != expected_fingerprint) {
+        throw InputError("ga: the checkpoint " + config.resume_from +
+                         " comes from another configuration or reference motion: only --mi may differ from the run "
+                         "that wrote it");
+    }
+    if (checkpoint.shape.populations != shape.populations || checkpoint.shape.chromosomes != shape.chromosomes ||
+        checkpoint.shape.genes != shape.genes || checkpoint.motion_error_curves.size() != runs) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " holds a batch of " +
+                         checkpoint.shape.to_string() + ", this run needs " + shape.to_string());
+    }
+    if (checkpoint.bases.size() != base_values) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " holds " + std::to_string(checkpoint.bases.size()) +
+                         " cluster base values, this run needs " + std::to_string(base_values));
+    }
+    if (checkpoint.generation > config.max_generations) {
+        throw InputError("ga: the checkpoint " + config.resume_from + " is at generation " +
+                         std::to_string(checkpoint.generation) + ", beyond the maximum generations MI " +
+                         std::to_string(config.max_generations));
+    }
 }
 
 void write_checkpoint(const std::string& path, const Checkpoint& checkpoint) {

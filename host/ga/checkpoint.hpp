@@ -21,7 +21,8 @@ namespace pe::ga {
 // version 1 checkpoint would resume into another run than the one that wrote it.
 // 3: learned chaining moves the bases once a generation, so they no longer follow from the best chromosomes and
 // are stored.
-inline constexpr std::uint32_t kCheckpointVersion = 3;
+// 4: the migrant counters are stored, so a resumed run reports the whole run's migrants.
+inline constexpr std::uint32_t kCheckpointVersion = 4;
 
 // A population's host-side state: its costs and whether it still evolves.
 struct PopulationState {
@@ -45,6 +46,9 @@ struct Checkpoint {
     std::uint64_t evaluations = 0;
     std::uint64_t bytes_to_backend = 0;
     std::uint64_t bytes_from_backend = 0;
+    std::uint64_t migrants_moved = 0;
+    std::uint64_t migrants_sent = 0;
+    std::uint64_t migrants_received = 0;
     std::vector<float> genes;           // [population][chromosome][gene], as Backend::read_genes gives them
     // Learned chaining: every cluster's base, [run x clusters + cluster][transform]; empty otherwise.
     std::vector<float> bases;
@@ -63,5 +67,11 @@ void write_checkpoint(const std::string& path, const Checkpoint& checkpoint);
 // Throws InputError naming the file and the problem: unreadable, not a checkpoint, another version, truncated,
 // corrupt (checksum) or inconsistent.
 Checkpoint read_checkpoint(const std::string& path);
+
+// Refuses (InputError) a checkpoint this run cannot continue, before anything is allocated: another
+// configuration or reference (`expected_fingerprint`), another batch shape or number of runs, another number of
+// cluster bases, or a generation beyond the maximum.
+void check_resumable(const Checkpoint& checkpoint, const Config& config, std::uint64_t expected_fingerprint,
+                     const BatchShape& shape, std::uint32_t runs, std::size_t base_values);
 
 }  // namespace pe::ga
