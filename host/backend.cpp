@@ -1,6 +1,9 @@
 #include "backend.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <iterator>
 #include <ostream>
@@ -116,6 +119,37 @@ void check_ga_parameters(const Batch& batch, const GaParameters& parameters) {
     }
 }
 
+namespace {
+
+// Within one population's children: each slot written once, and no slot written that any child reads as a
+// parent. `written` is all false on entry and on return.
+void check_population_children(std::span<const ChildRecord> children, std::size_t first_index,
+                               std::vector<bool>& written) {
+    for (std::size_t i = 0; i < children.size(); ++i) {
+        if (written[children[i].chromosome]) {
+            for (const ChildRecord& c : children) written[c.chromosome] = false;
+            throw InputError("breed: slot (" + std::to_string(children[i].population) + ", " +
+                             std::to_string(children[i].chromosome) + ") is named twice (child " +
+                             std::to_string(first_index + i) + " and an earlier one); each slot takes one child");
+        }
+        written[children[i].chromosome] = true;
+    }
+    std::optional<std::size_t> reader;
+    for (std::size_t i = 0; i < children.size() && !reader; ++i) {
+        if (written[children[i].father] || written[children[i].mother]) reader = i;
+    }
+    for (const ChildRecord& c : children) written[c.chromosome] = false;
+    if (reader) {
+        const ChildRecord& c = children[*reader];
+        throw InputError("breed: child " + std::to_string(first_index + *reader) + " of population " +
+                         std::to_string(c.population) + " has a parent (" + std::to_string(c.father) + " or " +
+                         std::to_string(c.mother) + ") that a child of the same call overwrites; parents must be " +
+                         "survivors no child replaces");
+    }
+}
+
+}  // namespace
+
 void check_children(const Batch& batch, std::span<const ChildRecord> children, std::span<const float> child_costs) {
     if (children.size() != child_costs.size()) {
         throw InputError("breed: room for " + std::to_string(child_costs.size()) + " costs given for " +
@@ -134,6 +168,13 @@ void check_children(const Batch& batch, std::span<const ChildRecord> children, s
             throw InputError("breed: children must be grouped by ascending population");
         }
     }
+    std::vector<bool> written(n, false);
+    for (std::size_t first = 0; first < children.size();) {
+        std::size_t end = first + 1;
+        while (end < children.size() && children[end].population == children[first].population) ++end;
+        check_population_children(children.subspan(first, end - first), first, written);
+        first = end;
+    }
 }
 
 void Batch::check_no_breed_in_flight(const char* call) const {
@@ -145,6 +186,31 @@ void Batch::check_no_breed_in_flight(const char* call) const {
     }
 }
 
+namespace {
+
+std::uint64_t next_backend_instance() {
+    static std::atomic<std::uint64_t> made{0};
+    return ++made;
+}
+
+}  // namespace
+
+Backend::Backend() : instance_(next_backend_instance()) {}
+
+std::unique_ptr<Batch> Backend::create_batch(const BatchShape& shape, Targets targets) {
+    std::unique_ptr<Batch> batch = make_batch(shape, std::move(targets));
+    batch->owner_ = instance_;
+    batch->owner_name_ = name();
+    return batch;
+}
+
+void Backend::check_owned(const Batch& batch) const {
+    if (batch.owner_ == instance_) return;
+    throw InputError("batch: made by " + (batch.owner_name_ == name() ? "another " + name() + " backend" :
+                                          "the " + batch.owner_name_ + " backend") +
+                     ", given to this " + name() + " backend; a batch takes calls only from the backend that made it");
+}
+
 void Backend::breed(Batch& batch, std::uint32_t generation, std::span<const ChildRecord> children,
                     std::span<float> child_costs) {
     start_breed(batch, 0, generation, children, child_costs);
@@ -154,6 +220,7 @@ void Backend::breed(Batch& batch, std::uint32_t generation, std::span<const Chil
 void Backend::start_breed(Batch& batch, std::uint32_t half, std::uint32_t generation,
                           std::span<const ChildRecord> children, std::span<float> child_costs) {
     if (half > 1) throw InputError("start_breed: half " + std::to_string(half) + " (0 or 1)");
+    check_owned(batch);
     auto& in_flight = batch.breeds_in_flight_;
     if (half == 0) {
         batch.check_no_breed_in_flight("start_breed");
@@ -175,6 +242,7 @@ void Backend::start_breed(Batch& batch, std::uint32_t half, std::uint32_t genera
 }
 
 void Backend::finish_breed(Batch& batch, std::uint32_t half) {
+    check_owned(batch);
     if (half > 1 || !batch.breeds_in_flight_[half].started) {
         throw InputError("finish_breed: half " + std::to_string(half) + " is not in flight");
     }
@@ -246,6 +314,31 @@ void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std
         destinations.push_back(batch.layout().slot(p, c));
     }
     check_distinct_destinations(std::move(destinations), "write_chromosomes");
+}
+
+void check_candidate_round(const Batch& batch, std::uint32_t round) {
+    if ((std::uint64_t(round) + 1) * batch.shape().chromosomes > (std::uint64_t(1) << 32)) {
+        throw InputError("initial candidates: round " + std::to_string(round) + " of " +
+                         std::to_string(batch.shape().chromosomes) + " candidates passes 2^32, the range of a " +
+                         "candidate's 32-bit index");
+    }
+}
+
+std::uint64_t available_host_memory_bytes() {
+    const long pages = sysconf(_SC_AVPHYS_PAGES);
+    const long page_size = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page_size > 0 ? std::uint64_t(pages) * std::uint64_t(page_size) : 0;
+}
+
+void check_host_memory(std::uint64_t bytes, const std::string& what) {
+    constexpr std::uint64_t kHeadroomFixedBytes = std::uint64_t(256) << 20, kHeadroomDivisor = 10;
+    const std::uint64_t available = available_host_memory_bytes();
+    const std::uint64_t headroom = available / kHeadroomDivisor + kHeadroomFixedBytes;
+    if (available && bytes + headroom > available) {
+        throw ResourceError(what + " needs " + std::to_string(bytes) + " bytes of host memory; " +
+                            std::to_string(available) + " bytes are available, of which " + std::to_string(headroom) +
+                            " (a tenth + 256 MiB) stay free as headroom");
+    }
 }
 
 std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets, std::uint32_t tile_width) {

@@ -97,7 +97,9 @@ public:
     void check_no_breed_in_flight(const char* call) const;
 
 private:
-    friend class Backend;   // keeps the halves in flight
+    friend class Backend;   // keeps the halves in flight and the backend that made the batch
+    std::uint64_t owner_ = 0;   // Backend::instance_ of the backend that made it
+    std::string owner_name_;
     struct BreedInFlight {
         bool started = false;
         std::uint32_t generation = 0;
@@ -150,6 +152,7 @@ struct OpTimes {
 
 class Backend {
 public:
+    Backend();
     virtual ~Backend() = default;
     virtual std::string name() const = 0;                 // "cpu" or "vulkan"
     virtual std::string device_description() const = 0;  // what runs the kernels
@@ -158,8 +161,9 @@ public:
     // What bounds the work this backend takes at once.
     virtual BackendLimits limits() const = 0;
 
-    // Checks the shape and targets, and that the batch fits this backend's memory, before allocating.
-    virtual std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) = 0;
+    // Checks the shape and targets, and that the batch fits this backend's memory, before allocating. The batch
+    // takes calls from this backend only (InputError from any other).
+    std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets);
     // Genes in chromosome-major order: [population][chromosome][gene].
     virtual void write_genes(Batch& batch, std::span<const float> genes) = 0;
     virtual std::vector<float> read_genes(const Batch& batch) = 0;
@@ -223,13 +227,33 @@ public:
     QlLearned learn_ql(const QlProblem& problem, const QlSchedule& schedule);
 
 protected:
+    // create_batch's work: the backend's own Batch type.
+    virtual std::unique_ptr<Batch> make_batch(const BatchShape& shape, Targets targets) = 0;
+    // `batch` as the backend's own type B, after checking that this backend made it (InputError naming whose it is).
+    template <typename B>
+    B& own(Batch& batch) const {
+        check_owned(batch);
+        return static_cast<B&>(batch);
+    }
+    template <typename B>
+    const B& own(const Batch& batch) const {
+        check_owned(batch);
+        return static_cast<const B&>(batch);
+    }
     // start_breed and finish_breed after their argument and order checks.
     virtual void submit_breed(Batch& batch, std::uint32_t half, std::uint32_t generation,
                               std::span<const ChildRecord> children, std::span<float> child_costs) = 0;
     virtual void complete_breed(Batch& batch, std::uint32_t half) = 0;
+
+private:
+    void check_owned(const Batch& batch) const;
+    std::uint64_t instance_;   // names this backend among every backend the process made
 };
 
 // Argument checks both backends make before touching memory; each throws InputError naming the problem.
+// check_children: every child in the batch, grouped by ascending population, its costs' span as long, each slot
+// written once and none read as a parent by any child of the call (the kernels read parents while children are
+// written, in parallel).
 void check_ga_parameters(const Batch& batch, const GaParameters& parameters);
 void check_children(const Batch& batch, std::span<const ChildRecord> children, std::span<const float> child_costs);
 void check_chromosome(const Batch& batch, std::uint32_t population, std::uint32_t chromosome);
@@ -237,6 +261,15 @@ void check_populations(const Batch& batch, std::span<const std::uint32_t> popula
 void check_migrations(const Batch& batch, std::span<const Migration> migrations);
 void check_written_chromosomes(const Batch& batch, std::span<const std::pair<std::uint32_t, std::uint32_t>> which,
                                std::span<const float> genes, std::span<const float> costs);
+
+// Initial candidates round x N + c are named by 32-bit indices: InputError for a round whose indices would wrap.
+void check_candidate_round(const Batch& batch, std::uint32_t round);
+
+// Physical memory not in use now (0 where the system does not say).
+std::uint64_t available_host_memory_bytes();
+// ResourceError naming `what` where `bytes` more of host memory would leave less than the headroom free (a tenth
+// of the available memory plus 256 MiB, for the rest of the process and the machine).
+void check_host_memory(std::uint64_t bytes, const std::string& what);
 
 // Bytes of backend memory a batch takes: genes, one cost per slot, targets.
 std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets, std::uint32_t tile_width = 0);

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The prepared check for a machine with a GPU (issue 16), a few minutes end to end: prints the Vulkan devices and
 # driver, runs the test suite on the device the Vulkan backend picks (the best: discrete > integrated > virtual >
-# CPU), then the throughput benchmark (breed at N = 10^5 and 10^6, the paper's runs) and the QL benchmark at 10^4
+# CPU) and prints how far the backends agree, op by op (the largest difference in ULP of each op and shape the
+# tests compare, against its bound: tests/test_support.hpp's one rule, bit for bit on llvmpipe), then the
+# throughput benchmark (breed at N = 10^5 and 10^6, the paper's runs) and the QL benchmark at 10^4
 # characters, and writes bench/results/gpu-<device>.md naming the device, with the bandwidth the fused breed
 # reaches (and its fraction of the device's peak where --peak-gbs is given).
 #   scripts/gpu-check.sh [--build-dir DIR] [--peak-gbs GBS] [--quick]
@@ -53,8 +55,20 @@ echo "== tests"
 tests_filter=()
 [[ $quick == 1 ]] && tests_filter=(-R 'Conformance|Staging|Spirv|PipelineCache|Backend|Validation|Fault')
 tests_status=passed
-ctest --test-dir "$build" -j"$(nproc)" --output-on-failure "${tests_filter[@]}" >"$work/ctest.txt" 2>&1 || tests_status=FAILED
+: >"$work/agreement.tsv"
+POPENGINE_AGREEMENT_LOG="$work/agreement.tsv" ctest --test-dir "$build" -j"$(nproc)" --output-on-failure \
+  "${tests_filter[@]}" >"$work/ctest.txt" 2>&1 || tests_status=FAILED
 tail -n 3 "$work/ctest.txt"
+
+echo "== backends agree: the largest difference in ULP of each op and shape compared (bound: 0 on llvmpipe)"
+# One line per comparison (op, shape, largest ULP, bound): the largest per op and shape, ops in name order.
+agreement=$(awk -F'\t' '
+  { key = $1 " | " $2; if (!(key in ulp) || $3 + 0 > ulp[key]) ulp[key] = $3 + 0; bound[key] = $4 }
+  END { for (key in ulp) printf "| %s | %d | %s |\n", key, ulp[key], bound[key] }' "$work/agreement.tsv" | sort)
+agreement_table=$(printf '| op | shape | largest ULP difference | bound |\n|---|---|---|---|\n%s\n' "$agreement")
+echo "$agreement_table"
+echo "$(echo "$agreement" | grep -c '^|') ops x shapes compared; largest difference $(echo "$agreement" \
+  | awk -F'|' 'BEGIN { m = 0 } { if ($4 + 0 > m) m = $4 + 0 } END { print m }') ULP"
 
 echo "== throughput"
 throughput_flags=()
@@ -95,6 +109,10 @@ bandwidth=$(awk -F'|' -v peak="$peak_gbs" '
   echo '```'
   tail -n 3 "$work/ctest.txt"
   echo '```'
+  echo
+  echo '## Backends agree: the largest difference in ULP per op and shape'
+  echo
+  echo "$agreement_table"
   echo
   echo '## Fused breed: memory bandwidth reached (3 x 150 x 4 bytes per evaluation)'
   echo

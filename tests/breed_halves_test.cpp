@@ -10,6 +10,7 @@
 
 #include "backend.hpp"
 #include "errors.hpp"
+#include "ga/engine.hpp"
 #include "ga/ga.hpp"
 #include "ga/problem.hpp"
 #include "test_support.hpp"
@@ -113,13 +114,13 @@ TEST(BreedHalves, StartSubmitsAndFinishWaits) {
     unsetenv("POPENGINE_INJECT_DEVICE_LOST_AFTER");
 }
 
-// Children named twice make more pairs than a chunk has records for: refused, not written past its region.
+// Children named twice would make more pairs than a chunk has records for: refused before any record is written.
 TEST(BreedHalves, ChildrenNamedTwiceBeyondTheRecordsAreRefused) {
     auto backend = pe::make_vulkan_backend(std::nullopt);
     Bred b = ready_batch(*backend);
     std::vector<pe::ChildRecord> repeated(2000, b.children[0]);   // one lone-child pair each
     std::vector<float> costs(repeated.size());
-    expect_refused([&] { backend->breed(*b.batch, 1, repeated, costs); }, "more pairs than slots in a chunk");
+    expect_refused([&] { backend->breed(*b.batch, 1, repeated, costs); }, "slot (0, 4) is named twice");
 }
 
 pe::ga::Config islands_config() {
@@ -173,6 +174,23 @@ TEST(BreedHalves, TheEngineGetsTheSameRunWithAndWithoutTheOverlap) {
     }
     EXPECT_EQ(with.evaluations, without.evaluations);
     EXPECT_EQ(with.bytes_from_backend, without.bytes_from_backend);
+}
+
+// With the overlap, a lost device fails half 0's wait while half 1 is in flight: the engine ends half 1 too and
+// reports the device's error, so that the batch takes calls again (not a refusal of the half left in flight).
+TEST(BreedHalves, ALostDeviceOnHalfZeroEndsHalfOneAndIsReported) {
+    auto overlapped = vulkan_with_overlap("1");
+    pe::ga::Engine engine(*overlapped, pe::ga::benchmark_problem("rastrigin", 10), islands_config());
+    setenv("POPENGINE_INJECT_DEVICE_LOST_AFTER", "0", 1);
+    try {
+        engine.step();
+        ADD_FAILURE() << "the lost device went unseen";
+    } catch (const pe::vk::Error& error) {
+        EXPECT_EQ(error.result(), VK_ERROR_DEVICE_LOST);
+    }
+    unsetenv("POPENGINE_INJECT_DEVICE_LOST_AFTER");
+    EXPECT_EQ(overlapped->op_times()[pe::Op::breed].calls, 2u);   // both halves started
+    EXPECT_NO_THROW(engine.step());
 }
 
 // Underneath: a Sequence submitted is waited for once, and not submitted again before that.

@@ -70,9 +70,13 @@ const std::vector<BadValue> kBadValues = {
     {"ql", "iterations", "0", ""},
     {"ql", "steps", "0", ""},
     {"ql", "alpha", "2", ""},
-    {"ql", "alpha", "0", "alpha"},          // (0, 1]: refused by ql::Config, whose message names alpha, not --alpha
+    {"ql", "alpha", "0", "--alpha must be in (0, 1], got 0"},
     {"ql", "gamma", "-0.5", ""},
-    {"ql", "gamma", "1", "gamma"},          // [0, 1): likewise
+    {"ql", "gamma", "1", "--gamma must be in [0, 1), got 1"},
+    {"ga", "keep", "1", "--keep must be in (0, 1), got 1"},
+    {"ga", "seed", "9.3e18", "--seed must be in [0, 9.2e+18], got 9.3e18"},
+    {"ga", "seed", "1e19", "--seed must be in [0, 9.2e+18], got 1e19"},   // beyond any 64-bit integer
+    {"ga", "seed", "9200000000000000001", "--seed must be in [0, 9.2e+18]"},
     {"ql", "lambda", "1.01", ""},
     {"ql", "epsilon-first", "2", ""},
     {"ql", "epsilon-last", "-1", ""},
@@ -125,18 +129,33 @@ std::string case_name(const testing::TestParamInfo<BadValue>& info) {
 
 INSTANTIATE_TEST_SUITE_P(CliParams, BadFlagValue, testing::ValuesIn(kBadValues), case_name);
 
-// --help prints ranges as 1e+08; an integer flag takes a whole number written that way.
+// --help prints each range as the checks apply it: ends left out in parentheses.
+TEST(CliParams, HelpPrintsTheRangesTheChecksApply) {
+    const fs::path out = fs::temp_directory_path() / ("popengine_cli_help_" + std::to_string(::getpid()));
+    ASSERT_EQ(std::system((std::string(POPENGINE_CLI) + " ql --help >" + out.string()).c_str()), 0);
+    std::ifstream in(out);
+    const std::string help{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    fs::remove(out);
+    EXPECT_NE(help.find("--alpha N  in (0, 1]"), std::string::npos) << help;
+    EXPECT_NE(help.find("--gamma N  in [0, 1)"), std::string::npos) << help;
+    EXPECT_NE(help.find("--seed N  in [0, 9.2e+18]"), std::string::npos) << help;
+}
+
+// --help prints ranges as 1e+08; an integer flag takes a whole number written that way, exactly (9.2e+18 is
+// the seed's largest, 9200000000000000000).
 TEST(CliParams, IntegerFlagsTakeWholeNumbersInExponentForm) {
     const fs::path folder = fs::temp_directory_path() / ("popengine_cli_exponent_" + std::to_string(::getpid()));
     fs::create_directories(folder);
-    const std::string command = std::string(POPENGINE_CLI) + " ga --backend cpu --population 1e2 --mi 2.0e0 --seed 1.5e1 --out " +
-                                (folder / "ga.json").string() + " >/dev/null 2>&1";
-    const int status = std::system(command.c_str());
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
-    const nlohmann::json config = nlohmann::json::parse(std::ifstream(folder / "ga.json")).at("config");
-    EXPECT_EQ(config.at("population"), 100);
-    EXPECT_EQ(config.at("max_generations"), 2);
-    EXPECT_EQ(config.at("seed"), 15);
+    for (const auto& [seed, expected] : {std::pair{"1.5e1", 15ull}, {"9.2e+18", 9200000000000000000ull}, {"9.2e18", 9200000000000000000ull}}) {
+        const std::string command = std::string(POPENGINE_CLI) + " ga --backend cpu --population 1e2 --mi 2.0e0 --seed " +
+                                    seed + " --out " + (folder / "ga.json").string() + " >/dev/null 2>&1";
+        const int status = std::system(command.c_str());
+        ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+        const nlohmann::json config = nlohmann::json::parse(std::ifstream(folder / "ga.json")).at("config");
+        EXPECT_EQ(config.at("population"), 100);
+        EXPECT_EQ(config.at("max_generations"), 2);
+        EXPECT_EQ(config.at("seed").get<std::uint64_t>(), expected) << seed;
+    }
     fs::remove_all(folder);
 }
 

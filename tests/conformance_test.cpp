@@ -1,26 +1,30 @@
 // The backend conformance table (in the spirit of ggml's test-backend-ops): every GA operation and QL learning, in a list of
 // (op, shape, parameters) cases, run on the CPU backend and on the Vulkan backend, the Vulkan results compared
-// with the CPU's: every gene and every cost bit for bit on lavapipe (which never fuses, like the C++ built with
-// -ffp-contract=off), and within kRelativeBound on any other device, whose division and square root may round
-// differently. "chunk" cases run the Vulkan backend under the tile-plan seam (POPENGINE_CAP_*), so that a small
-// batch is split over several buffers, bindings and dispatches as a batch beyond the device's limits is; "split"
-// cases make one population span several bindings and dispatches, as a population of 10^6 x 150 does on lavapipe.
+// with the CPU's by the one "backends agree" rule (tests/test_support.hpp): every gene and every cost bit for bit
+// on lavapipe (which never fuses, like the C++ built with -ffp-contract=off); on any other device genes exactly
+// and costs within their division's and square root's ULP, each op's largest difference recorded. "chunk" cases
+// run the Vulkan backend under the tile-plan seam (POPENGINE_CAP_*), so that a small batch is split over several
+// buffers, bindings and dispatches as a batch beyond the device's limits is; "split" cases make one population
+// span several bindings and dispatches, as a population of 10^6 x 150 does on lavapipe.
 // "staging" cases run the whole table again under the discrete-memory seam (POPENGINE_VULKAN_DISCRETE_MEMORY):
 // genes in memory the host cannot map, staging copies, flushes and invalidates, as on a discrete GPU.
 // "breed_halves" cases breed in two halves both in flight (the engine's overlap of host and device work), and
 // match the CPU's breed of every population in one call.
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <span>
 
 #include "backend.hpp"
 #include "backend_ql.hpp"
+#include "backends/vulkan_batch_plan.hpp"
 #include "errors.hpp"
 #include "test_support.hpp"
 
@@ -28,8 +32,6 @@ namespace {
 
 using pe::BatchShape;
 using pe::CostKind;
-
-constexpr float kRelativeBound = 1e-5f;
 
 // breed_halves: the breed in two halves of the populations, both in flight at once (Backend::start_breed), against
 // the CPU's breed of all in one call.
@@ -46,6 +48,7 @@ struct Case {
     double mutation_rate = 0.05;
     double binding_populations = 0;   // under the chunk seam: populations to a binding; 0: no seam
     bool staging = false;
+    bool minimum_limits = false;      // under the specification's minimum limits (POPENGINE_VULKAN_MINIMUM_LIMITS)
 };
 
 void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
@@ -163,7 +166,8 @@ Outcome run_case(pe::Backend& backend, const Case& c) {
 struct SeamVariables {
     ~SeamVariables() {
         for (const char* name : {"POPENGINE_CAP_BINDING_BYTES", "POPENGINE_CAP_ALLOCATION_BYTES",
-                                 "POPENGINE_CAP_WORKGROUPS", "POPENGINE_VULKAN_DISCRETE_MEMORY"}) {
+                                 "POPENGINE_CAP_WORKGROUPS", "POPENGINE_VULKAN_DISCRETE_MEMORY",
+                                 "POPENGINE_VULKAN_MINIMUM_LIMITS", "POPENGINE_VULKAN_SUBMIT_WORK"}) {
             unsetenv(name);
         }
     }
@@ -186,16 +190,63 @@ void set_chunk_caps(const BatchShape& shape, double binding_populations) {
     setenv("POPENGINE_CAP_WORKGROUPS", std::to_string(layout.tiles_per_population).c_str(), 1);
 }
 
-void expect_equal(const std::vector<float>& expected, const std::vector<float>& actual, bool exact, const char* what) {
-    ASSERT_EQ(expected.size(), actual.size()) << what;
-    for (std::size_t i = 0; i < expected.size(); ++i) {
-        if (exact) {
-            ASSERT_EQ(std::memcmp(&expected[i], &actual[i], sizeof(float)), 0)
-                << what << " " << i << ": cpu " << expected[i] << ", vulkan " << actual[i];
-        } else {
-            ASSERT_NEAR(actual[i], expected[i], kRelativeBound * std::max(1.0f, std::abs(expected[i]))) << what << " " << i;
-        }
+// A case's op as the agreement table names it: the operation, its cost, mating and mutation where they are not
+// the defaults, and the seam it runs under; the shape is named apart.
+std::string op_name(const Case& c) {
+    const char* ops[] = {"evaluate", "init_score", "init_write", "breed", "migrate", "evaluate_some", "breed_halves"};
+    const char* matings[] = {"two-point", "uniform", "blend"};
+    std::string name = ops[int(c.op)];
+    if (c.cost == CostKind::root_mean_square) name += " rmse";
+    if (c.op == Op::breed || c.op == Op::breed_halves) {
+        name += std::string(" ") + matings[c.mating] + (c.mating == 2 && c.blend_rate >= 0 ? " fixed b" : "");
+        if (c.mutation_rate != 0.05) name += " mutation " + std::to_string(c.mutation_rate).substr(0, 4);
     }
+    if (c.binding_populations > 0) name += c.binding_populations >= 1 ? " (chunk seam)" : " (split seam)";
+    if (c.staging) name += " (staging seam)";
+    return name;
+}
+
+std::string shape_name(const BatchShape& shape) {
+    return "P" + std::to_string(shape.populations) + " N" + std::to_string(shape.chromosomes) + " G" +
+           std::to_string(shape.genes);
+}
+
+// The rule's measure: the number of floats from one value to the other, counted by hand.
+TEST(AgreementRule, UlpDistanceCountsTheFloatsBetween) {
+    using pe::test::ulp_distance;
+    EXPECT_EQ(ulp_distance(1.0f, 1.0f), 0u);
+    EXPECT_EQ(ulp_distance(1.0f, std::nextafter(1.0f, 2.0f)), 1u);
+    EXPECT_EQ(ulp_distance(std::nextafter(1.0f, 0.0f), std::nextafter(1.0f, 2.0f)), 2u);
+    EXPECT_EQ(ulp_distance(-0.0f, 0.0f), 0u);
+    const float smallest = std::numeric_limits<float>::denorm_min();
+    EXPECT_EQ(ulp_distance(-smallest, smallest), 2u);   // -d, 0, d
+    EXPECT_EQ(ulp_distance(-1.0f, 1.0f), 2u * 0x3F800000u);
+    EXPECT_EQ(ulp_distance(std::nanf(""), 1.0f), std::uint64_t(1) << 32);
+}
+
+// On llvmpipe one ULP fails an op whatever its bound; elsewhere the bound decides, and a run is only reported.
+TEST(AgreementRule, OneUlpFailsOnLlvmpipeAndTheBoundDecidesElsewhere) {
+    // Kept out of gpu-check.sh's table: these values are made up.
+    const char* log = std::getenv("POPENGINE_AGREEMENT_LOG");
+    const std::string kept = log ? log : "";
+    unsetenv("POPENGINE_AGREEMENT_LOG");
+    struct Restore {
+        const std::string& path;
+        ~Restore() {
+            if (!path.empty()) setenv("POPENGINE_AGREEMENT_LOG", path.c_str(), 1);
+        }
+    } restore{kept};
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    const std::vector<float> cpu = {1.0f, 2.0f}, off = {1.0f, std::nextafter(2.0f, 3.0f)};
+    if (pe::test::agrees_bit_for_bit(*vulkan)) {
+        EXPECT_NONFATAL_FAILURE(pe::test::expect_backends_agree(*vulkan, "op", "shape", cpu, off, pe::test::kOneDivision),
+                                "llvmpipe must agree bit for bit");
+    } else {
+        EXPECT_NONFATAL_FAILURE(pe::test::expect_backends_agree(*vulkan, "op", "shape", cpu, off, pe::test::kExactOp),
+                                "differs from the CPU's by up to 1 ULP");
+        EXPECT_EQ(pe::test::expect_backends_agree(*vulkan, "op", "shape", cpu, off, pe::test::kWholeRun), 1u);
+    }
+    EXPECT_EQ(pe::test::expect_backends_agree(*vulkan, "op", "shape", cpu, cpu, pe::test::kExactOp), 0u);
 }
 
 std::vector<Case> conformance_cases() {
@@ -254,7 +305,11 @@ std::vector<Case> conformance_cases() {
         const char* name;
         BatchShape shape;
         double binding_populations;
-    } seams[] = {{"_chunk_P9_N40_G24", {9, 40, 24}, 2}, {"_split_P3_N40_G24", {3, 40, 24}, 0.5}};
+    } seams[] = {{"_chunk_P9_N40_G24", {9, 40, 24}, 2},
+                 {"_split_P3_N40_G24", {3, 40, 24}, 0.5},
+                 // G < 8: more bytes of pair records a slot than of genes, so the records set the chunks.
+                 {"_chunk_P9_N40_G6", {9, 40, 6}, 2},
+                 {"_split_P3_N40_G6", {3, 40, 6}, 0.5}};
     for (const auto& seam : seams) {
         const std::size_t first = cases.size();
         for (Op op : {Op::evaluate, Op::init_score, Op::init_write, Op::migrate, Op::evaluate_some, Op::breed_halves}) {
@@ -268,10 +323,28 @@ std::vector<Case> conformance_cases() {
         }
         for (std::size_t i = first; i < cases.size(); ++i) cases[i].binding_populations = seam.binding_populations;
     }
+    // The longest chromosomes llvmpipe runs (kLlvmpipeLargestChromosome): a benchmark's and a whole motion's.
+    for (const auto& [genes, transforms] : {std::pair{16384u, 1u}, std::pair{16380u, 6u}}) {
+        const std::string shape = "P1_N8_G" + std::to_string(genes);
+        for (const auto& m : matings) {
+            cases.push_back({"breed_" + std::string(m.name) + "_" + shape, Op::breed, {1, 8, genes}, transforms,
+                             CostKind::mean_absolute, m.mating, m.blend_rate});
+        }
+        cases.push_back({"init_score_" + shape, Op::init_score, {1, 8, genes}, transforms});
+    }
     return cases;
 }
 
 class Conformance : public testing::TestWithParam<Case> {};
+
+// One case's genes and costs by the backends-agree rule (test_support.hpp).
+void expect_case_agrees(const pe::Backend& vulkan, const Case& c, const Outcome& expected, const Outcome& actual) {
+    const std::string op = op_name(c);
+    pe::test::expect_backends_agree(vulkan, op + " genes", shape_name(c.shape), expected.genes, actual.genes,
+                                    pe::test::kExactOp);
+    pe::test::expect_backends_agree(vulkan, op + " costs", shape_name(c.shape), expected.costs, actual.costs,
+                                    pe::test::cost_bound(c.cost));
+}
 
 TEST_P(Conformance, VulkanMatchesCpu) {
     const Case& c = GetParam();
@@ -282,11 +355,10 @@ TEST_P(Conformance, VulkanMatchesCpu) {
     const SeamVariables unset_at_end;
     if (c.binding_populations > 0) set_chunk_caps(c.shape, c.binding_populations);
     if (c.staging) setenv("POPENGINE_VULKAN_DISCRETE_MEMORY", "1", 1);
+    if (c.minimum_limits) setenv("POPENGINE_VULKAN_MINIMUM_LIMITS", "1", 1);
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    const bool exact = vulkan->device_description().find("llvmpipe") != std::string::npos;
     const Outcome actual = run_case(*vulkan, c);
-    expect_equal(expected.genes, actual.genes, exact, "gene");
-    expect_equal(expected.costs, actual.costs, exact, "cost");
+    expect_case_agrees(*vulkan, c, expected, actual);
 }
 
 // A case must change something, or agreeing would prove nothing: breeding and migration rewrite genes, the
@@ -308,11 +380,60 @@ TEST_P(Conformance, TheCaseDoesWork) {
     }
 }
 
+// Long chromosomes, where llvmpipe's shader loops (65,535 iterations an invocation, about three a gene in the
+// breed) once silently cut the breed and cost short: the Vulkan backend matches the CPU (bit for bit on llvmpipe)
+// or, on llvmpipe past kLlvmpipeLargestChromosome, refuses the batch naming the limit. A few chromosomes, one
+// generation: fast enough for CI.
+class LongChromosomes : public testing::TestWithParam<Case> {};
+
+TEST_P(LongChromosomes, VulkanMatchesCpuOrRefusesNamingTheLimit) {
+    const Case& c = GetParam();
+    auto cpu = pe::make_cpu_backend(0);
+    const Outcome expected = run_case(*cpu, c);
+    auto vulkan = pe::make_vulkan_backend(std::nullopt);
+    const bool llvmpipe = vulkan->device_description().find("llvmpipe") != std::string::npos;
+    if (!llvmpipe || c.shape.genes <= pe::kLlvmpipeLargestChromosome) {
+        const Outcome actual = run_case(*vulkan, c);
+        expect_case_agrees(*vulkan, c, expected, actual);
+        return;
+    }
+    try {
+        run_case(*vulkan, c);
+        FAIL() << "llvmpipe ran a chromosome of " << c.shape.genes << " genes";
+    } catch (const pe::InputError& error) {
+        EXPECT_NE(std::string(error.what()).find("65,535"), std::string::npos) << error.what();
+        EXPECT_NE(std::string(error.what()).find(std::to_string(c.shape.genes) + " genes"), std::string::npos)
+            << error.what();
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, LongChromosomes,
+                         testing::Values(Case{"breed_G16000", Op::breed, {1, 4, 16000}, 1},
+                                         Case{"breed_G20000", Op::breed, {1, 4, 20000}, 1},
+                                         Case{"init_score_G30000", Op::init_score, {1, 4, 30000}, 1},
+                                         Case{"breed_G30000", Op::breed, {1, 4, 30000}, 1},
+                                         Case{"breed_walk_G36000", Op::breed, {1, 4, 36000}, 6}),
+                         [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
+
 std::vector<Case> staging_cases() {
     std::vector<Case> cases = conformance_cases();
     for (Case& c : cases) {
         c.name = "staging_" + c.name;
         c.staging = true;
+    }
+    return cases;
+}
+
+// The table on a device as tight as the Vulkan specification lets one be: 2^27-byte bindings, 2^30-byte
+// allocations, 65,535 workgroups, 128 invocations a workgroup, 256-byte offset alignment and flush granularity.
+// Not the chunk seam's cases, whose bindings of a few hundred bytes cannot hold 256-byte-aligned chunks.
+std::vector<Case> minimum_limits_cases() {
+    std::vector<Case> cases;
+    for (Case c : conformance_cases()) {
+        if (c.binding_populations > 0) continue;
+        c.name = "minimum_limits_" + c.name;
+        c.minimum_limits = true;
+        cases.push_back(c);
     }
     return cases;
 }
@@ -348,6 +469,8 @@ INSTANTIATE_TEST_SUITE_P(Table, Conformance, testing::ValuesIn(conformance_cases
                          [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
 INSTANTIATE_TEST_SUITE_P(Staging, Conformance, testing::ValuesIn(staging_cases()),
                          [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
+INSTANTIATE_TEST_SUITE_P(MinimumLimits, Conformance, testing::ValuesIn(minimum_limits_cases()),
+                         [](const testing::TestParamInfo<Case>& info) { return info.param.name; });
 
 // QL learn in the same table's spirit: every learner's errors, greedy policy and Q table, CPU vs Vulkan.
 struct QlCase {
@@ -356,6 +479,8 @@ struct QlCase {
     float trace_cut = 0.0f;
     // Every transformation has max_actions actions, so a learner's loops are as long as the shape allows.
     bool every_action = false;
+    // Under POPENGINE_VULKAN_SUBMIT_WORK=1: every slice of every iteration a submit of its own.
+    bool submit_per_slice = false;
 };
 
 void PrintTo(const QlCase& c, std::ostream* out) { *out << c.name; }
@@ -399,13 +524,20 @@ class QlConformance : public testing::TestWithParam<QlCase> {};
 TEST_P(QlConformance, VulkanMatchesCpu) {
     const QlCase& c = GetParam();
     auto cpu = pe::make_cpu_backend(0);
+    const SeamVariables unset_at_end;
+    if (c.submit_per_slice) setenv("POPENGINE_VULKAN_SUBMIT_WORK", "1", 1);
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    const bool exact = vulkan->device_description().find("llvmpipe") != std::string::npos;
     const pe::QlLearned expected = learn_case(*cpu, c);
     const pe::QlLearned actual = learn_case(*vulkan, c);
-    expect_equal(expected.learner_errors, actual.learner_errors, exact, "learner error");
-    expect_equal(expected.q_tables, actual.q_tables, exact, "Q value");
-    if (exact) {
+    const std::string shape = "F" + std::to_string(c.frames) + " T" + std::to_string(c.transforms) + " A" +
+                              std::to_string(c.max_actions) + " B" + std::to_string(c.characters);
+    // Q updates are adds and multiplies, but epsilon's schedule divides, and one exploration that flips changes a
+    // learner's table from there on: reported, bounded only on llvmpipe.
+    const pe::test::AgreementBound learning{std::nullopt, "an exploration flipped by epsilon's division"};
+    pe::test::expect_backends_agree(*vulkan, "ql learner errors", shape, expected.learner_errors,
+                                    actual.learner_errors, learning);
+    pe::test::expect_backends_agree(*vulkan, "ql Q values", shape, expected.q_tables, actual.q_tables, learning);
+    if (pe::test::agrees_bit_for_bit(*vulkan)) {
         EXPECT_EQ(expected.policies, actual.policies);
     }
     EXPECT_NE(*std::min_element(expected.q_tables.begin(), expected.q_tables.end()), 0.0f) << "the case learned nothing";
@@ -420,7 +552,11 @@ INSTANTIATE_TEST_SUITE_P(Table, QlConformance,
                                          QlCase{"ql_split_episodes_F340_T2_A40_B9", 340, 2, 40, 9, 2, 2, 0.0f, true},
                                          // The roll-out alone loops 1600 x 40 = 64,000 times (with the policy's
                                          // 1600 more, past the limit), and so does zeroing the tables.
-                                         QlCase{"ql_split_rollout_F1600_T1_A40_B8", 1600, 1, 40, 8, 1, 1, 1e-3f, true}),
+                                         QlCase{"ql_split_rollout_F1600_T1_A40_B8", 1600, 1, 40, 8, 1, 1, 1e-3f, true},
+                                         // Submits of bounded work: the same results from a submit per slice.
+                                         QlCase{"ql_submit_per_slice_F25_T6_A11_B9", 25, 6, 11, 9, 3, 5, 0.0f, false, true},
+                                         QlCase{"ql_submit_per_slice_split_episodes_F340_T2_A40_B9", 340, 2, 40, 9, 2, 2,
+                                                0.0f, true, true}),
                          [](const testing::TestParamInfo<QlCase>& info) { return info.param.name; });
 
 }  // namespace

@@ -110,11 +110,11 @@ TEST_F(Faults, BatchLargerThanTheDeviceIsRefusedBeforeAllocating) {
 }
 
 TEST_F(Faults, BatchLargerThanTheDeviceExitsThreeFromTheCli) {
-    // 1000 trials x 10^7 chromosomes x 150 genes (the whole 25-frame motion): 6 TB.
+    // 1000 trials x 10^7 chromosomes x 150 genes (the whole 25-frame motion): 6 TB, refused from the shape.
     const Outcome run = cli("", "ga --backend vulkan --layout whole --trials 1000 --population 10000000 --out " + path("ga.json"));
     EXPECT_EQ(run.exit_code, 3);
-    EXPECT_NE(run.err.find("needs 6"), std::string::npos) << run.err;
-    EXPECT_NE(run.err.find("bytes of device memory"), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find("1000 populations x 10000000 x 150 genes needs at least 6"), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find("the vulkan backend has"), std::string::npos) << run.err;
     EXPECT_FALSE(fs::exists(path("ga.json")));
 }
 

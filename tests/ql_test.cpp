@@ -208,9 +208,10 @@ TEST(Ql, NoTraceCutReproducesTheEarlierKernel) {
     }
 }
 
-// Bound: 0. lavapipe never fuses multiply-add, the C++ is built with -ffp-contract=off and both run the same
-// float operations in the same order, so Q tables, policies and errors agree bit for bit (a GPU that fuses
-// would need a tolerance). B = 21 leaves a partial workgroup; 50 steps split an iteration into two dispatches.
+// lavapipe never fuses multiply-add, the C++ is built with -ffp-contract=off and both run the same float
+// operations in the same order, so Q tables, policies and errors agree bit for bit; another device by the one
+// rule (tests/test_support.hpp), which reports a whole run's difference. B = 21 leaves a partial workgroup; 50
+// steps split an iteration into two dispatches.
 TEST(Ql, CpuEqualsVulkan) {
     const pe::motion::Reference walk = pe::ql::synthetic_walk(25);
     for (std::uint32_t steps : {20u, 50u}) {
@@ -224,11 +225,17 @@ TEST(Ql, CpuEqualsVulkan) {
         config.seed = 0x123456789abcull;
         config.keep_q_tables = true;
         std::vector<Result> results;
-        for (auto& backend : both_backends()) results.push_back(pe::ql::run(*backend, walk, config));
-        EXPECT_EQ(results[0].q_tables, results[1].q_tables);
-        EXPECT_EQ(results[0].greedy_actions, results[1].greedy_actions);
-        EXPECT_EQ(results[0].character_errors, results[1].character_errors);
-        EXPECT_EQ(results[0].best_character, results[1].best_character);
+        auto backends = both_backends();
+        for (auto& backend : backends) results.push_back(pe::ql::run(*backend, walk, config));
+        const std::string run = "B21 " + std::to_string(steps) + " steps";
+        pe::test::expect_backends_agree(*backends[1], "ql run Q values", run, results[0].q_tables,
+                                        results[1].q_tables, pe::test::kWholeRun);
+        pe::test::expect_backends_agree(*backends[1], "ql run errors", run, results[0].character_errors,
+                                        results[1].character_errors, pe::test::kWholeRun);
+        if (pe::test::agrees_bit_for_bit(*backends[1])) {
+            EXPECT_EQ(results[0].greedy_actions, results[1].greedy_actions);
+            EXPECT_EQ(results[0].best_character, results[1].best_character);
+        }
     }
 }
 

@@ -67,6 +67,42 @@ TEST_F(StagingReads, TheSeamHidesDeviceMemoryFromTheHost) {
     EXPECT_FALSE(pe::vk::Context().simulates_discrete_memory());
 }
 
+// Host-visible memory under the seam behaves as non-coherent memory: a device copy sees the host's writes only
+// after flush(), and the host sees the device's only after invalidate(), so a missing one fails.
+TEST_F(StagingReads, HostWritesAndDeviceWritesCrossOnlyAtFlushAndInvalidate) {
+    pe::vk::Context context;
+    pe::vk::Buffer upload(context, 16, pe::vk::MemoryUse::upload);
+    pe::vk::Buffer readback(context, 16, pe::vk::MemoryUse::readback);
+    auto* source = static_cast<std::uint32_t*>(upload.mapped());
+    auto* seen = static_cast<std::uint32_t*>(readback.mapped());
+    auto copy_and_read = [&] {
+        pe::vk::Sequence(context).copy(upload, 0, readback, 0, 16).run();
+        return seen[0];
+    };
+    // New memory holds anything: zero the first words on both sides, through the path under test.
+    source[0] = source[1] = 0;
+    upload.flush();
+    copy_and_read();
+    readback.invalidate();
+    ASSERT_EQ(seen[0], 0u);
+    source[0] = 7;
+    EXPECT_EQ(copy_and_read(), 0u) << "the device saw an unflushed host write, and the host an uninvalidated copy";
+    readback.invalidate();
+    EXPECT_EQ(seen[0], 0u) << "the device copied a host write that was never flushed";
+    upload.flush();
+    EXPECT_EQ(copy_and_read(), 0u) << "the host saw the device's write before invalidate()";
+    readback.invalidate();
+    EXPECT_EQ(seen[0], 7u);
+    // Only the bytes the host changed reach the memory at flush: the device's write to word 1 of `upload`
+    // survives the host's flush of word 0.
+    pe::vk::Sequence(context).copy(readback, 0, upload, 4, 4).run();
+    source[0] = 9;
+    upload.flush();
+    upload.invalidate();
+    EXPECT_EQ(source[0], 9u);
+    EXPECT_EQ(source[1], 7u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Staging, StagingReads, testing::Values(false, true),
                          [](const testing::TestParamInfo<bool>& info) { return info.param ? "chunked" : "whole"; });
 

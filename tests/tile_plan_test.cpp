@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "backends/vulkan_batch_plan.hpp"
 #include "batch.hpp"
 #include "errors.hpp"
 #include "tile_plan.hpp"
@@ -129,6 +130,44 @@ TEST(TilePlan, APopulationLargerThanABufferIsSaidSo) {
         pe::plan_tiles(layout.tile_count, {gene_tile, layout.tile_width * 4ull}, limits, layout.tiles_per_population);
     EXPECT_FALSE(plan.whole_groups);
     expect_plan_respects(plan, layout.tile_count, gene_tile, layout.tile_width * 4ull, limits);
+}
+
+// The Vulkan specification's minimums, which every conformant device meets or exceeds.
+const pe::DeviceLimitsForTiles kSpecMinimums{1ull << 27, 1ull << 30, 256, 65535};
+
+// Short chromosomes (the clustered walk, G = 6: 24 bytes of genes a slot) have more bytes of pair records a slot
+// (32) than of genes: the records' regions too stay within a binding and their buffers within an allocation,
+// with room for half 1's start at the next flush unit; and the batch's bytes count them. learn's 110000 x 25
+// runs x 25 frames, under lavapipe's limits, the specification's minimums and a GPU's.
+TEST(TilePlan, PairRecordsOfShortChromosomesStayWithinEveryLimit) {
+    const pe::BatchShape shape{25 * 25, 110000, 6};
+    const pe::TileLayout layout = pe::TileLayout::of(shape, 1);
+    const pe::Targets targets;
+    // A GPU's workgroup count (2^31 - 1) bounds no chunk: there the binding does.
+    const pe::DeviceLimitsForTiles gpu{1ull << 27, 1ull << 32, 64, 0x7fffffff};
+    for (const pe::DeviceLimitsForTiles& limits : {kLavapipe, kSpecMinimums, gpu}) {
+        const pe::RecordSlack slack{64, std::max<std::uint64_t>(16, limits.offset_alignment)};
+        const pe::TilePlan plan = pe::plan_batch_tiles(layout, limits, slack);
+        expect_plan_respects(plan, layout.tile_count, layout.tile_floats() * 4, 4, limits);
+        const std::vector<pe::RecordRegion> regions = pe::record_regions(plan, layout, slack, limits.max_buffer_bytes);
+        ASSERT_EQ(regions.size(), plan.chunks.size());
+        std::vector<std::uint64_t> buffer_end;
+        for (std::size_t k = 0; k < regions.size(); ++k) {
+            const std::uint64_t slots = std::uint64_t(plan.chunks[k].tiles) * layout.tile_width;
+            EXPECT_LE(regions[k].bytes, limits.max_binding_bytes);
+            EXPECT_GE(regions[k].bytes, slots * pe::kPairRecordBytes + slack.flush_unit);
+            EXPECT_EQ(regions[k].offset % slack.alignment, 0u);
+            buffer_end.resize(regions[k].buffer + 1, 0);
+            EXPECT_EQ(regions[k].offset, buffer_end[regions[k].buffer]) << "regions are packed in order";
+            buffer_end[regions[k].buffer] = regions[k].offset + regions[k].bytes;
+        }
+        for (std::uint64_t end : buffer_end) EXPECT_LE(end, limits.max_buffer_bytes);
+        // Genes 24 + cost 4 + candidate choice 4 + records 32 bytes a slot, and each region's slack.
+        const std::uint64_t per_slot = layout.slots() * (24 + 4 + 4 + 32);
+        const std::uint64_t bytes = pe::vulkan_batch_bytes(shape, targets, layout, plan, slack);
+        EXPECT_GE(bytes, per_slot);
+        EXPECT_LE(bytes, per_slot + plan.chunks.size() * (slack.bytes() + slack.alignment));
+    }
 }
 
 }  // namespace

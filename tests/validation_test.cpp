@@ -3,6 +3,7 @@
 #include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
+#include "backend.hpp"
 #include "backends/shaders.hpp"
 #include "test_support.hpp"
 #include "vulkan/context.hpp"
@@ -47,6 +48,21 @@ TEST(Validation, AMessageMakesASuccessfulExitStatusFail) {
     ASSERT_GT(pe::vk::validation_message_count(), 0u);
     EXPECT_EQ(pe::vk::exit_status_after_validation(0), 1);
     EXPECT_EQ(pe::vk::exit_status_after_validation(3), 3);
+}
+
+// The minimum-limits profile (POPENGINE_VULKAN_MINIMUM_LIMITS=1): the backend sees the specification's required
+// minimums (its "Required Limits" table), whatever the device offers beyond them; any value but 0 or 1 is refused.
+TEST(LimitsProfile, TheBackendSeesTheSpecificationsMinimums) {
+    setenv("POPENGINE_VULKAN_MINIMUM_LIMITS", "1", 1);
+    const pe::BackendLimits limits = pe::make_vulkan_backend(std::nullopt)->limits();
+    setenv("POPENGINE_VULKAN_MINIMUM_LIMITS", "yes", 1);
+    EXPECT_THROW(pe::make_vulkan_backend(std::nullopt), pe::vk::Error);
+    unsetenv("POPENGINE_VULKAN_MINIMUM_LIMITS");
+    const pe::BackendLimits device = pe::make_vulkan_backend(std::nullopt)->limits();
+    EXPECT_EQ(limits.max_binding_bytes, std::min<std::uint64_t>(device.max_binding_bytes, 1u << 27));
+    EXPECT_EQ(limits.max_allocation_bytes, std::min<std::uint64_t>(device.max_allocation_bytes, 1u << 30));
+    EXPECT_EQ(limits.max_workgroups, std::min<std::uint32_t>(device.max_workgroups, 65535));
+    EXPECT_EQ(limits.binding_alignment, 256u);
 }
 
 }  // namespace

@@ -21,12 +21,6 @@
 namespace pe {
 namespace {
 
-std::uint64_t available_memory_bytes() {
-    const long pages = sysconf(_SC_AVPHYS_PAGES);
-    const long page_size = sysconf(_SC_PAGE_SIZE);
-    return pages > 0 && page_size > 0 ? std::uint64_t(pages) * std::uint64_t(page_size) : 0;
-}
-
 // Chromosome-major: a child reads its parents gene after gene from random places, so each chromosome's genes
 // must be contiguous to cost a handful of cache lines rather than one line per gene.
 constexpr std::uint32_t kCpuTileWidth = 1;
@@ -126,7 +120,7 @@ public:
     ThreadPool& threads() override { return pool_; }
     BackendLimits limits() const override {
         const std::uint64_t unbounded = std::numeric_limits<std::uint64_t>::max();
-        return {unbounded, std::numeric_limits<std::uint32_t>::max(), 1, unbounded, available_memory_bytes()};
+        return {unbounded, std::numeric_limits<std::uint32_t>::max(), 1, unbounded, available_host_memory_bytes()};
     }
     OpTimes op_times() const override { return ops_.times(); }
     std::unique_ptr<QlSession> start_ql(const QlProblem& problem, const QlSchedule& schedule) override {
@@ -138,18 +132,9 @@ public:
         return out.str();
     }
 
-    std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) override {
+    std::unique_ptr<Batch> make_batch(const BatchShape& shape, Targets targets) override {
         shape.validate();
-        const std::uint64_t needed = batch_bytes(shape, targets, kCpuTileWidth);
-        // Headroom for the rest of the process and the machine: a tenth of the available memory plus 256 MiB.
-        constexpr std::uint64_t kHeadroomFixedBytes = std::uint64_t(256) << 20, kHeadroomDivisor = 10;
-        const std::uint64_t available = available_memory_bytes();
-        const std::uint64_t headroom = available / kHeadroomDivisor + kHeadroomFixedBytes;
-        if (available && needed + headroom > available) {
-            throw ResourceError("cpu backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
-                                " bytes; " + std::to_string(available) + " bytes of memory are available, of which " +
-                                std::to_string(headroom) + " (a tenth + 256 MiB) stay free as headroom");
-        }
+        check_host_memory(batch_bytes(shape, targets, kCpuTileWidth), "cpu backend: a batch of " + shape.to_string());
         // The lane kernels address a population's genes with 32-bit signed offsets (AVX-512 gathers).
         if (std::uint64_t(shape.chromosomes) * shape.genes >= (std::uint64_t(1) << 31)) {
             throw ResourceError("cpu backend: a population of " + std::to_string(shape.chromosomes) + " x " +
@@ -199,6 +184,7 @@ public:
         const TimedOp timed(ops_, Op::init);
         batch.check_cost_span(costs);
         check_ga_parameters(batch, as_cpu(batch).ga);
+        check_candidate_round(batch, round);
         const std::uint32_t n = batch.shape().chromosomes;
         initial_population(as_cpu(batch), [&](std::uint32_t, std::uint32_t c) { return round * n + c; }, false);
         slots_to_chromosome_major(batch.shape(), batch.layout(), as_cpu(batch).costs, costs);
@@ -221,7 +207,7 @@ public:
     void submit_breed(Batch& batch, std::uint32_t, std::uint32_t generation, std::span<const ChildRecord> children,
                       std::span<float> child_costs) override {
         const TimedOp timed(ops_, Op::breed);
-        CpuBatch& cpu = static_cast<CpuBatch&>(batch);
+        CpuBatch& cpu = own<CpuBatch>(batch);
         check_ga_parameters(batch, cpu.ga);
         const std::vector<BredPair> pairs = pair_siblings(children);
         const std::vector<LaneGroup> groups = lane_groups(pairs);
@@ -316,13 +302,13 @@ private:
         });
     }
 
-    static CpuBatch& as_cpu(Batch& batch) {
+    CpuBatch& as_cpu(Batch& batch) const {
         batch.check_no_breed_in_flight("cpu backend");
-        return static_cast<CpuBatch&>(batch);
+        return own<CpuBatch>(batch);
     }
-    static const CpuBatch& as_cpu(const Batch& batch) {
+    const CpuBatch& as_cpu(const Batch& batch) const {
         batch.check_no_breed_in_flight("cpu backend");
-        return static_cast<const CpuBatch&>(batch);
+        return own<CpuBatch>(batch);
     }
 
     template <typename CandidateOf>

@@ -76,8 +76,9 @@ private:
     }
 
     // Each learner learns in a worker's own table and path, copied from and back to the session's blocks once
-    // per call: learning in place in the session's blocks measured 2x slower (GCC 12 spills the greedy scan's
-    // loop state to the stack there), and 4 KB a learner is nothing beside its 40 episodes an iteration.
+    // per call: learning in place in the session's blocks is slower (GCC 12 spills the greedy scan's loop state
+    // to the stack there; measured: bench/results/README.md, History), and 4 KB a learner is nothing beside its
+    // 40 episodes an iteration.
     double learn_iterations(std::uint32_t first, std::uint32_t end) override {
         const QlSchedule& schedule = this->schedule();
         const std::uint32_t transforms = problem_.transforms, characters = schedule.characters, frames = problem_.frames;

@@ -11,6 +11,7 @@
 #include "backends/op_recorder.hpp"
 #include "backends/ql_learners.hpp"
 #include "backends/shaders.hpp"
+#include "backends/vulkan_batch_plan.hpp"
 #include "errors.hpp"
 #include "thread_pool.hpp"
 #include "tile_plan.hpp"
@@ -29,10 +30,10 @@ std::uint64_t capped(const char* variable, std::uint64_t limit) {
 }
 
 // Whether the engine breeds a generation in two halves, the host's work for one overlapping the device's for the
-// other: on a GPU. On a CPU device the "device" is the host's own cores, and two submissions cost more than
-// they hide: lavapipe's clustered 25 x 320 x 200 generations took 0.36 s in halves against 0.31 s in one
-// submission a generation (medians of 4, 2026-12-16, 2 cores). POPENGINE_VULKAN_OVERLAP=1 or 0 decides
-// instead (the tests run the halves on lavapipe; benchmarks compare both).
+// other: on a GPU. On a CPU device the "device" is the host's own cores, so there is no idle device time to
+// hide and a second submission a generation only adds a round trip through the queue (measured on lavapipe:
+// bench/results/README.md, History). POPENGINE_VULKAN_OVERLAP=1 or 0 decides instead (the tests run the
+// halves on lavapipe; benchmarks compare both).
 bool overlaps_host_and_device(const vk::DeviceInfo& info) {
     const char* value = std::getenv("POPENGINE_VULKAN_OVERLAP");
     if (!value || !*value) return info.type != VK_PHYSICAL_DEVICE_TYPE_CPU;
@@ -54,18 +55,18 @@ DeviceLimitsForTiles tile_limits(const vk::DeviceInfo& info) {
 }
 
 // A breed reads random parents gene after gene. On a device whose invocations are SIMD lanes of CPU cores
-// (lavapipe), chromosome-major rows (tile width 1) keep a parent in a few cache lines: the breed dispatch at
-// N = 10^5, G = 150 took ~95 ms against ~150 ms with 8-wide tiles and more with 64-wide ones (loaded machine,
-// 2026-12-16). On a GPU, tiles as wide as a subgroup let a subgroup's reads of one gene coalesce.
+// (lavapipe), chromosome-major rows (tile width 1) put 16 of a parent's genes in each cache line, a tile W wide
+// only 16 / W (measured: bench/results/README.md, History). On a GPU,
+// tiles as wide as a subgroup let a subgroup's reads of one gene coalesce.
 std::uint32_t tile_width_for(const BatchShape& shape, const vk::DeviceInfo& info) {
     if (info.type == VK_PHYSICAL_DEVICE_TYPE_CPU) return 1;
     return std::min(std::clamp<std::uint32_t>(info.subgroup_size, 8, 64), TileLayout::of(shape).tile_width);
 }
 
 // Pairs to a breed workgroup. On a CPU device (lavapipe runs a workgroup on one thread, 8 lanes at a time) small
-// workgroups spread a small generation over the cores: the paper's single run (160 pairs a generation) took
-// 27 ms of breed device time in 16-pair workgroups (8 and 32 alike) against 33 ms in 64-pair ones, and N = 10^5
-// the same in both (2026-12-16). On a GPU, 64 invocations fill two warps or one wavefront.
+// workgroups spread a small generation, such as the paper's single run's 160 pairs, over the cores; a large
+// one is no slower in them (measured: bench/results/README.md, History). On a GPU, 64 invocations fill two
+// warps or one wavefront.
 std::uint32_t breed_workgroup_for(const vk::DeviceInfo& info) {
     return info.type == VK_PHYSICAL_DEVICE_TYPE_CPU ? 16 : 64;
 }
@@ -74,8 +75,8 @@ class VulkanBatch final : public Batch {
 public:
     VulkanBatch(vk::Context& context, const BatchShape& shape, Targets targets_in)
         : Batch(shape, std::move(targets_in), tile_width_for(shape, context.device_info())),
-          limits(tile_limits(context.device_info())), breed_workgroup(breed_workgroup_for(context.device_info())) {
-        plan = plan_tiles(layout().tile_count, {gene_tile_bytes(), slot_tile_bytes()}, limits, layout().tiles_per_population);
+          limits(tile_limits(context.device_info())), breed_workgroup(breed_workgroup_for(context.device_info())),
+          slack(record_slack(context.device_info())), plan(plan_batch_tiles(layout(), limits, slack)) {
         for (std::uint64_t tiles : plan.segment_tiles) gene_segments.emplace_back(context, tiles * gene_tile_bytes(), vk::MemoryUse::device);
         costs = vk::Buffer(context, layout().slots() * 4, vk::MemoryUse::readback);
         target_rows = vk::Buffer(context, targets().rows.size() * 4, vk::MemoryUse::upload);
@@ -97,6 +98,7 @@ public:
 
     DeviceLimitsForTiles limits;   // as the plan saw them
     std::uint32_t breed_workgroup;
+    RecordSlack slack;
     TilePlan plan;
     std::vector<vk::Buffer> gene_segments;
     vk::Buffer costs;
@@ -110,9 +112,7 @@ public:
     vk::Buffer mutation_skips;
     vk::Buffer gene_ranges;
     vk::Buffer chosen;                          // write_initial_population's candidate per slot
-    vk::Buffer children;                        // pair records (kPairRecordBytes), a region per chunk
-    std::vector<std::uint64_t> children_offset; // where each chunk's region starts, in 16-byte units; then the end
-    std::uint64_t flush_unit = 0;               // bytes: a record, or nonCoherentAtomSize where that is larger
+    PairRecords children;                       // a region per chunk
     std::uint64_t dispatch_stride = 0;
     std::map<std::uint32_t, std::unique_ptr<vk::Sequence>> score_sequences;   // by round
     std::unique_ptr<vk::Sequence> write_sequence;
@@ -129,7 +129,8 @@ public:
     std::array<BreedHalf, 2> breed_halves;
 
     // Islands: migrants pass through `migrants` (genes then cost each); `moves` holds per chunk a gather region
-    // and a scatter region of (slot, migrant) pairs, `move_dispatch` their counts.
+    // and a scatter region of (slot, migrant) pairs, each for as many as the chunk's slots or the migrants,
+    // whichever is fewer; `move_dispatch` their counts.
     std::uint32_t migrant_capacity = 0;
     vk::Buffer migrants;
     vk::Buffer moves;
@@ -138,9 +139,6 @@ public:
     std::unique_ptr<vk::Sequence> migrate_sequence;
     std::unique_ptr<vk::Sequence> scatter_sequence;
 };
-
-// ga_breed.comp's pair record: two uvec4.
-constexpr std::uint64_t kPairRecordBytes = 32;
 
 std::uint64_t round_up(std::uint64_t value, std::uint64_t multiple) { return (value + multiple - 1) / multiple * multiple; }
 
@@ -167,15 +165,10 @@ public:
         return out.str();
     }
 
-    std::unique_ptr<Batch> create_batch(const BatchShape& shape, Targets targets) override {
+    std::unique_ptr<Batch> make_batch(const BatchShape& shape, Targets targets) override {
         shape.validate();
-        const std::uint64_t needed = batch_bytes(shape, targets, tile_width_for(shape, context_.device_info()));
-        const std::uint64_t limit = context_.device_info().device_local_bytes;
-        if (needed > limit) {
-            throw ResourceError("vulkan backend: a batch of " + shape.to_string() + " needs " + std::to_string(needed) +
-                                " bytes; the device '" + context_.device_info().name + "' has " +
-                                std::to_string(limit) + " bytes of device memory");
-        }
+        const vk::DeviceInfo& info = context_.device_info();
+        check_batch_fits(shape, targets, TileLayout::of(shape, tile_width_for(shape, info)), tile_limits(info), info);
         return std::make_unique<VulkanBatch>(context_, shape, std::move(targets));
     }
 
@@ -261,17 +254,7 @@ public:
         vb.chosen = vk::Buffer(context_, batch.layout().slots() * 4, vk::MemoryUse::upload);
 
         const std::uint64_t alignment = std::max<std::uint64_t>(16, context_.device_info().min_storage_buffer_offset_alignment);
-        // A record a slot, and room for half 1's start rounded up to a flush unit (write_pair_records).
-        vb.flush_unit = std::max<std::uint64_t>(kPairRecordBytes, context_.device_info().non_coherent_atom_bytes);
-        std::uint64_t records = 0;
-        vb.children_offset.clear();
-        for (const TileChunk& chunk : vb.plan.chunks) {
-            vb.children_offset.push_back(records);
-            const std::uint64_t bytes = std::uint64_t(chunk.tiles) * batch.layout().tile_width * kPairRecordBytes;
-            records += round_up(bytes + vb.flush_unit, alignment) / 16;
-        }
-        vb.children_offset.push_back(records);
-        vb.children = vk::Buffer(context_, records * 16, vk::MemoryUse::upload);
+        vb.children = PairRecords(context_, vb.plan, batch.layout(), vb.slack, vb.limits.max_buffer_bytes);
         vb.dispatch_stride = round_up(sizeof(shaders::GaBreedDispatch), alignment);
         for (VulkanBatch::BreedHalf& half : vb.breed_halves) {
             half.dispatch = vk::Buffer(context_, vb.dispatch_stride * vb.plan.chunks.size(), vk::MemoryUse::upload);
@@ -285,6 +268,7 @@ public:
         const TimedOp timed(ops_, Op::init);
         VulkanBatch& vb = ga_batch(batch);
         batch.check_cost_span(costs);
+        check_candidate_round(batch, round);
         auto& sequence = vb.score_sequences[round];
         if (!sequence) sequence = record_initial(vb, round, false);
         sequence->run();
@@ -311,7 +295,7 @@ public:
     void submit_breed(Batch& batch, std::uint32_t half_index, std::uint32_t generation,
                       std::span<const ChildRecord> children, std::span<float> child_costs) override {
         const TimedOp timed(ops_, Op::breed);
-        auto& vb = static_cast<VulkanBatch&>(batch);
+        auto& vb = own<VulkanBatch>(batch);
         check_ga_parameters(batch, vb.ga);
         check_population_fits_buffer(vb);
         VulkanBatch::BreedHalf& half = vb.breed_halves[half_index];
@@ -327,7 +311,7 @@ public:
 
     void complete_breed(Batch& batch, std::uint32_t half_index) override {
         const TimedOp timed(ops_, Op::breed, TimedOp::Count::continuation);
-        auto& vb = static_cast<VulkanBatch&>(batch);
+        auto& vb = own<VulkanBatch>(batch);
         VulkanBatch::BreedHalf& half = vb.breed_halves[half_index];
         half.sequence->wait();
         const float* costs = mapped_costs(vb).data();
@@ -399,13 +383,13 @@ public:
     }
 
 private:
-    static VulkanBatch& as_vulkan(Batch& batch) {
+    VulkanBatch& as_vulkan(Batch& batch) const {
         batch.check_no_breed_in_flight("vulkan backend");
-        return static_cast<VulkanBatch&>(batch);
+        return own<VulkanBatch>(batch);
     }
-    static const VulkanBatch& as_vulkan(const Batch& batch) {
+    const VulkanBatch& as_vulkan(const Batch& batch) const {
         batch.check_no_breed_in_flight("vulkan backend");
-        return static_cast<const VulkanBatch&>(batch);
+        return own<VulkanBatch>(batch);
     }
 
     // Ops on device time where the queue has timestamps; else on the host timer, which the clock's name says.
@@ -434,7 +418,7 @@ private:
                             "--backend cpu");
     }
 
-    static VulkanBatch& ga_batch(Batch& batch) {
+    VulkanBatch& ga_batch(Batch& batch) const {
         VulkanBatch& vb = as_vulkan(batch);
         check_ga_parameters(batch, vb.ga);
         return vb;
@@ -528,7 +512,9 @@ private:
         batch.moves_offset.clear();
         for (const TileChunk& chunk : batch.plan.chunks) {
             batch.moves_offset.push_back(pairs);
-            pairs += 2 * (round_up(std::uint64_t(chunk.tiles) * batch.layout().tile_width * 8, alignment) / 8);
+            const std::uint64_t region = std::min<std::uint64_t>(std::uint64_t(chunk.tiles) * batch.layout().tile_width,
+                                                                 batch.migrant_capacity);
+            pairs += 2 * (round_up(region * 8, alignment) / 8);
         }
         batch.moves = vk::Buffer(context_, pairs * 8, vk::MemoryUse::upload);
         batch.move_dispatch = vk::Buffer(context_, 2 * move_dispatch_stride() * batch.plan.chunks.size(), vk::MemoryUse::upload);
@@ -605,13 +591,13 @@ private:
                             std::uint32_t half_index) {
         const TileLayout& layout = batch.layout();
         const std::vector<TileChunk>& chunks = batch.plan.chunks;
-        auto* records = static_cast<std::uint32_t*>(batch.children.mapped());
         VulkanBatch::BreedHalf& half = batch.breed_halves[half_index];
         std::vector<std::uint32_t> first(chunks.size(), 0);
         for (std::size_t k = 0; half_index == 1 && k < chunks.size(); ++k) {
-            const std::uint64_t region = batch.children_offset[k] * 16;
-            const std::uint64_t end = region + std::uint64_t(batch.breed_halves[0].pair_counts[k]) * kPairRecordBytes;
-            first[k] = std::uint32_t((round_up(end, batch.flush_unit) - region) / kPairRecordBytes);
+            const std::uint64_t end = batch.children.binding(k).offset +
+                                      std::uint64_t(batch.breed_halves[0].pair_counts[k]) * kPairRecordBytes;
+            first[k] = std::uint32_t((round_up(end, batch.children.flush_unit()) - batch.children.binding(k).offset) /
+                                     kPairRecordBytes);
         }
         std::vector<std::uint32_t>& counts = half.pair_counts;
         counts.assign(chunks.size(), 0);
@@ -622,13 +608,10 @@ private:
                                        chunks.begin() - 1);
             const std::uint64_t segment_slot = (chunks[k].first_tile - chunks[k].first_tile_in_segment) * layout.tile_width;
             auto slot = [&](std::uint32_t c) { return std::uint32_t(layout.slot(pair.population, c) - segment_slot); };
-            const std::uint64_t capacity =
-                (batch.children_offset[k + 1] - batch.children_offset[k]) * 16 / kPairRecordBytes;
-            if (first[k] + counts[k] >= capacity) {
+            if (first[k] + counts[k] >= batch.children.capacity(k)) {
                 throw InputError("breed: more pairs than slots in a chunk (a child named twice?)");
             }
-            std::uint32_t* record =
-                records + (batch.children_offset[k] * 16 + std::uint64_t(first[k] + counts[k]++) * kPairRecordBytes) / 4;
+            std::uint32_t* record = batch.children.mapped(k) + std::uint64_t(first[k] + counts[k]++) * kPairRecordBytes / 4;
             record[0] = slot(pair.first_child);
             record[1] = slot(pair.second_child);
             record[2] = slot(pair.father);
@@ -662,11 +645,10 @@ private:
                                             batch.costs.device_address() + segment_tile * batch.slot_tile_bytes(),
                                             static_cast<std::uint32_t>(segment_tile), layout.tiles_per_population,
                                             std::uint32_t(batch.ga.seed), std::uint32_t(batch.ga.seed >> 32)};
-            const std::uint64_t capacity = batch.children_offset[k + 1] - batch.children_offset[k];
             const vk::BufferRange bindings[] = {
                 {&batch.target_rows},
                 {&batch.row_of_population},
-                {&batch.children, batch.children_offset[k] * 16, capacity * 16},
+                batch.children.binding(k),
                 {&batch.ga_settings},
                 {&batch.mutation_skips},
                 {&half.dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)},

@@ -1,6 +1,7 @@
 // Backend::learn_ql on a Vulkan device (shaders/ql.comp), through a session that keeps every learner's state in
-// device memory for the run: each call (advance) is one submit of its iterations of every character, and nothing
-// goes back to the host unless read (a checkpoint, the end).
+// device memory for the run: each call (advance) is one submit of its iterations of every character (several
+// where the work passes a watchdog's budget), and nothing goes back to the host unless read (a checkpoint, the
+// end).
 //
 // Why the run is sliced into several dispatches: llvmpipe (lavapipe) ends every shader invocation's loops after
 // 65535 loop iterations in total (LP_MAX_TGSI_LOOP_ITERATIONS, "shared between every loop in a shader"), silently:
@@ -11,6 +12,7 @@
 // the path so far) waits in a buffer for the next. On other devices the slices only bound each dispatch's duration.
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -41,6 +43,16 @@ const vk::Shader kShader{"ql.comp", spirv::ql, 6, sizeof(Push)};
 
 // Loop iterations one invocation may spend in a dispatch: lavapipe's 65535, less a margin.
 const std::uint64_t kLoopBudget = 60000;
+
+// A desktop GPU's watchdog ends a submit that runs more than a few seconds (Windows' TDR: 2 s), and a fence wait
+// past 600 s reads as a hung device; so an advance is split into submits of at most this much work, loop
+// iterations summed over every learner (each slice counted at kLoopBudget), which a GPU runs in a fraction of a
+// second. Test seam: POPENGINE_VULKAN_SUBMIT_WORK lowers it, so that a small run takes several submits.
+std::uint64_t submit_work_budget() {
+    const std::uint64_t budget = std::uint64_t(1) << 33;
+    const char* value = std::getenv("POPENGINE_VULKAN_SUBMIT_WORK");
+    return value && *value ? std::min<std::uint64_t>(budget, std::strtoull(value, nullptr, 10)) : budget;
+}
 
 // A place in an iteration: steps 0..steps-1 are its episodes, step `steps` its roll-out (shaders/ql.comp).
 struct Position {
@@ -320,23 +332,41 @@ private:
         }
     }
 
-    // Every slice of iterations [first, end), in one submit.
+    // Every slice of iterations [first, end), in submits of at most submit_work_budget() each (at least a slice):
+    // the tables and episode states stay in device memory between them, and each dispatch's barrier orders it
+    // after the last submit's, so the results are those of one submit.
     double learn_iterations(std::uint32_t first, std::uint32_t end) override {
-        vk::Sequence sequence(context_);
-        const bool zeroes = record_zeroing(sequence);
+        auto sequence = std::make_unique<vk::Sequence>(context_);
+        bool zeroes = record_zeroing(*sequence);
         const QlSchedule& schedule = this->schedule();
+        const std::uint64_t slice_work = kLoopBudget * schedule.characters * problem_.transforms;
+        const std::uint64_t budget = submit_work_budget();
+        std::uint64_t work = 0;
+        double seconds = 0;
         Push push = shared_push();
         for (std::uint32_t i = first; i < end; ++i) {
             push.iteration = i;
             push.epsilon = kernel::ql_epsilon(i, schedule.iterations, schedule.epsilon_first, schedule.epsilon_last);
             for (const Slice& slice : plan_.slices) {
+                if (work > 0 && work + slice_work > budget) {
+                    seconds += run_submit(*sequence, zeroes);
+                    sequence = std::make_unique<vk::Sequence>(context_);
+                    zeroes = false;
+                    work = 0;
+                }
                 push.first_step = slice.first.step;
                 push.first_frame = slice.first.frame;
                 push.end_step = slice.end.step;
                 push.end_frame = slice.end.frame;
-                dispatch_chunks(sequence, pipeline_, plan_, problem_, device_, chunks_, push);
+                dispatch_chunks(*sequence, pipeline_, plan_, problem_, device_, chunks_, push);
+                work += slice_work;
             }
         }
+        return seconds + run_submit(*sequence, zeroes);
+    }
+
+    // Runs one submit, counting its device time; returns its wall seconds.
+    double run_submit(vk::Sequence& sequence, bool zeroes) {
         const auto start = std::chrono::steady_clock::now();
         sequence.run();
         if (zeroes) zeroed_ = true;

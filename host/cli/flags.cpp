@@ -21,20 +21,60 @@ bool parse_real(const std::string& text, double& value) {
     return error == std::errc() && ptr == end && std::isfinite(value);
 }
 
-// Digits, or a whole number in the form --help prints ranges in (1e8, 1e+08, 2.5e3): a double holds every
-// integer up to 2^53 exactly, so up to there the written number and the parsed one are the same.
+// Digits, or a whole number in the form --help prints ranges in (1e8, 1e+08, 2.5e3, 9.2e+18), read exactly:
+// the digits and the exponent are combined as text, so no double rounds the number on the way.
 bool parse_integer(const std::string& text, std::int64_t& value) {
     const char* end = text.data() + text.size();
     auto [ptr, error] = std::from_chars(text.data(), end, value);
     if (error == std::errc() && ptr == end) return true;
-    constexpr double kExactLimit = 9007199254740992.0;   // 2^53
-    double real = 0;
-    if (!parse_real(text, real) || real != std::floor(real) || std::fabs(real) > kExactLimit) return false;
-    value = std::int64_t(real);
-    return true;
+    const std::size_t e = text.find_first_of("eE");
+    const std::string mantissa = text.substr(0, e);
+    const bool negative = !mantissa.empty() && mantissa[0] == '-';
+    std::string digits = mantissa.substr(negative ? 1 : 0);
+    const std::size_t point = digits.find('.');
+    long exponent = 0;
+    if (e != std::string::npos) {
+        const char* first = text.data() + e + 1;
+        if (*first == '+') ++first;
+        auto [exponent_end, exponent_error] = std::from_chars(first, end, exponent);
+        if (exponent_error != std::errc() || exponent_end != end || first == end) return false;
+    }
+    if (point != std::string::npos) {
+        exponent -= long(digits.size() - point - 1);
+        digits.erase(point, 1);
+    }
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || exponent > 19) return false;
+    for (; exponent < 0; ++exponent) {   // trailing zeros after the point or taken by a negative exponent
+        if (digits.empty() || digits.back() != '0') return false;
+        digits.pop_back();
+    }
+    digits.append(std::size_t(exponent), '0');
+    if (digits.empty()) digits.push_back('0');
+    if (negative) digits.insert(digits.begin(), '-');
+    auto [digits_end, digits_error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    return digits_error == std::errc() && digits_end == digits.data() + digits.size();
+}
+
+bool low_open(const Flag& flag) { return flag.ends == Flag::Ends::open_min || flag.ends == Flag::Ends::open; }
+bool high_open(const Flag& flag) { return flag.ends == Flag::Ends::open_max || flag.ends == Flag::Ends::open; }
+
+// An integer flag's value is compared as an integer: a double would round 9200000000000000001 down to 9.2e18.
+template <typename Number>
+bool in_range(const Flag& flag, Number value) {
+    const auto min = Number(flag.min), max = Number(flag.max);
+    return (low_open(flag) ? value > min : value >= min) && (high_open(flag) ? value < max : value <= max);
 }
 
 }  // namespace
+
+std::string range_text(const Flag& flag) {
+    std::string text(low_open(flag) ? "(" : "[");
+    text += format_bound(flag.min);
+    text += ", ";
+    text += format_bound(flag.max);
+    text += high_open(flag) ? ")" : "]";
+    return text;
+}
 
 Flags::Flags(std::string command, std::string summary, std::vector<Flag> table)
     : command_(std::move(command)), summary_(std::move(summary)), table_(std::move(table)) {
@@ -56,25 +96,17 @@ void Flags::check(const Flag& flag, const std::string& value) const {
     switch (flag.kind) {
         case Flag::Kind::integer: {
             std::int64_t v = 0;
-            if (!parse_integer(value, v)) {
-                double real = 0;
-                const bool whole = parse_real(value, real) && real == std::floor(real);   // so above 2^53
-                throw InputError(where + (whole ? "above 2^53 takes digits, not an exponent" : "expects an integer") +
-                                 ", got '" + value + "'");
-            }
-            if (v < flag.min || v > flag.max) {
-                throw InputError(where + "must be in [" + format_bound(flag.min) + ", " + format_bound(flag.max) +
-                                 "], got " + value);
-            }
+            double real = 0;
+            const bool whole = parse_real(value, real) && real == std::floor(real);   // beyond any int64
+            if (!parse_integer(value, v) && !whole) throw InputError(where + "expects an integer, got '" + value + "'");
+            if (!parse_integer(value, v) || !in_range(flag, v))
+                throw InputError(where + "must be in " + range_text(flag) + ", got " + value);
             break;
         }
         case Flag::Kind::real: {
             double v = 0;
             if (!parse_real(value, v)) throw InputError(where + "expects a number, got '" + value + "'");
-            if (v < flag.min || v > flag.max) {
-                throw InputError(where + "must be in [" + format_bound(flag.min) + ", " + format_bound(flag.max) +
-                                 "], got " + value);
-            }
+            if (!in_range(flag, v)) throw InputError(where + "must be in " + range_text(flag) + ", got " + value);
             break;
         }
         case Flag::Kind::choice: {
@@ -132,7 +164,7 @@ std::string Flags::help() const {
         switch (flag.kind) {
             case Flag::Kind::integer:
             case Flag::Kind::real:
-                out << " N  in [" << format_bound(flag.min) << ", " << format_bound(flag.max) << "]";
+                out << " N  in " << range_text(flag);
                 break;
             case Flag::Kind::choice: {
                 out << " {";

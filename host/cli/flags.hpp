@@ -9,14 +9,19 @@ namespace pe::cli {
 
 struct Flag {
     enum class Kind { integer, real, text, choice, toggle };
+    enum class Ends { closed, open_min, open_max, open };   // which ends of [min, max] are left out
     std::string name;           // without the leading --
     Kind kind = Kind::text;
     std::string default_value;  // as typed on the command line; empty: no default
     std::string help;
-    double min = 0;             // integer and real: inclusive range
+    double min = 0;             // integer and real: the range, its ends included unless `ends` says otherwise
     double max = 0;
     std::vector<std::string> choices;
+    Ends ends = Ends::closed;
 };
+
+// "[0, 1]", "(0, 1]": a flag's range as --help and the messages write it.
+std::string range_text(const Flag& flag);
 
 class Flags {
 public:

@@ -51,6 +51,11 @@ void Config::validate() const {
     if (kept() < 2) throw InputError("ga: keeping " + std::to_string(kept()) + " chromosomes leaves fewer than 2 parents");
     if (kept() >= population) throw InputError("ga: the keep fraction leaves no room for children");
     if (oversample < 1) throw InputError("ga: the oversampling factor must be at least 1");
+    // Initial candidate round x N + c is a 32-bit index (Backend::score_initial_candidates).
+    if (std::uint64_t(oversample) * population > (std::uint64_t(1) << 32)) {
+        throw InputError("ga: oversample x N = " + std::to_string(oversample) + " x " + std::to_string(population) +
+                         " initial candidates per population pass 2^32, the range of a candidate's 32-bit index");
+    }
     if (settings.empty()) throw InputError("ga: no pairing x mating setting to run");
     if (trials < 1) throw InputError("ga: at least 1 trial is needed");
     if (!(blend_rate <= 1.0f)) throw InputError("ga: the blend rate must be in [0, 1] (or per gene)");
@@ -63,6 +68,11 @@ void Config::validate() const {
     }
     if (!(acceptable_cost >= 0.0)) throw InputError("ga: the acceptable cost AC must be >= 0");
     if (max_generations < 1) throw InputError("ga: the maximum generations MI must be at least 1");
+    // Generation g's random numbers are tagged g x 4 + purpose in 32 bits (kernels/ga.h stream_tag).
+    if (max_generations >= (1u << 30)) {
+        throw InputError("ga: the maximum generations MI must be below 2^30 (the random streams' 32-bit tags), got " +
+                         std::to_string(max_generations));
+    }
     islands.validate(population);
     if (exchange && islands.islands % exchange->ranks() != 0) {
         throw InputError("ga: " + std::to_string(islands.islands) + " islands do not divide over " +

@@ -43,7 +43,7 @@ struct Config {
     std::uint32_t population = 320;         // N
     double keep_fraction = 0.5;             // natural selection keeps the best round(keep * N)
     std::uint32_t oversample = 2;           // the first population is the best N of oversample x N
-    std::vector<Setting> settings = {Setting{}};
+    std::vector<Setting> settings = std::vector<Setting>(1);   // one default Setting
     std::uint32_t trials = 1;               // independent runs of every setting
     float blend_rate = -1.0f;               // b of Eq. 3 in [0, 1]; negative: drawn per gene
     double mutation_rate = 0.05;

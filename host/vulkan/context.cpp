@@ -44,14 +44,6 @@ bool device_lost_injected() {
     return ++submissions > std::strtoull(after, nullptr, 10);
 }
 
-// Test seam: lavapipe's memory is all host-visible and coherent, so the paths of a discrete GPU (staging copies,
-// device-side gathers, flush and invalidate) never run there. POPENGINE_VULKAN_DISCRETE_MEMORY=1 makes the
-// Context treat device buffers as not host-visible and staging buffers as not coherent.
-bool discrete_memory_requested() {
-    const char* value = std::getenv("POPENGINE_VULKAN_DISCRETE_MEMORY");
-    return value && *value && std::strcmp(value, "0") != 0;
-}
-
 // Test seam: lavapipe's queue has timestamps, so the host-timer fallback of a queue family without them never
 // runs there. POPENGINE_VULKAN_NO_TIMESTAMPS=1 makes the Context treat its queue as having none.
 bool no_timestamps_requested() {
@@ -291,7 +283,7 @@ DeviceInfo describe(const Functions& fn, VkPhysicalDevice device, std::uint32_t 
         info.timestamp_valid_bits = queue_families(fn, device)[*family].timestampValidBits;
         info.timestamps = info.timestamp_valid_bits > 0 && info.timestamp_period_ns > 0;
     }
-    return info;
+    return with_limits_profile(std::move(info));
 }
 
 int type_rank(VkPhysicalDeviceType type) {
@@ -602,6 +594,8 @@ Buffer::Buffer(Context& context, VkDeviceSize bytes, MemoryUse use) : context_(&
         if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
             check(fn.vkMapMemory(context.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
             coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
+            if (context.simulates_discrete_memory()) shadow_ = std::make_unique<NonCoherentShadow>(mapped_, bytes);
+            if (shadow_) mapped_ = shadow_->host();
         }
     } catch (...) {
         release();
@@ -617,6 +611,7 @@ VkDeviceAddress Buffer::device_address() const {
 // The whole allocation: VK_WHOLE_SIZE from 0 needs no rounding to nonCoherentAtomSize.
 void Buffer::flush() const {
     if (!mapped_ || coherent_) return;
+    if (shadow_) shadow_->flush();
     const VkMappedMemoryRange range{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, memory_, 0, VK_WHOLE_SIZE};
     check(context_->fn().vkFlushMappedMemoryRanges(context_->device(), 1, &range), "vkFlushMappedMemoryRanges");
 }
@@ -626,6 +621,7 @@ void Buffer::invalidate() const {
     const VkMappedMemoryRange range{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, memory_, 0, VK_WHOLE_SIZE};
     check(context_->fn().vkInvalidateMappedMemoryRanges(context_->device(), 1, &range),
           "vkInvalidateMappedMemoryRanges");
+    if (shadow_) shadow_->invalidate();
 }
 
 Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
@@ -639,6 +635,7 @@ Buffer& Buffer::operator=(Buffer&& other) noexcept {
         size_ = std::exchange(other.size_, 0);
         mapped_ = std::exchange(other.mapped_, nullptr);
         coherent_ = std::exchange(other.coherent_, true);
+        shadow_ = std::move(other.shadow_);
     }
     return *this;
 }
@@ -653,6 +650,7 @@ void Buffer::release() {
     buffer_ = VK_NULL_HANDLE;
     memory_ = VK_NULL_HANDLE;
     mapped_ = nullptr;
+    shadow_.reset();
     context_ = nullptr;
 }
 

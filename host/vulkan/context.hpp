@@ -13,16 +13,18 @@
 #include <string>
 #include <vector>
 
+#include "errors.hpp"
 #include "vulkan/functions.hpp"
 #include "vulkan/pipeline_cache.hpp"
+#include "vulkan/shadow_memory.hpp"
 
 namespace pe::vk {
 
 // Every Vulkan failure: no loader, no device, out of memory, a lost device. The message names the call and
 // the VkResult.
-class Error : public std::runtime_error {
+class Error : public DeviceError {
 public:
-    explicit Error(const std::string& what, VkResult result = VK_SUCCESS) : std::runtime_error(what), result_(result) {}
+    explicit Error(const std::string& what, VkResult result = VK_SUCCESS) : DeviceError(what), result_(result) {}
     VkResult result() const { return result_; }
 
 private:
@@ -63,6 +65,12 @@ struct DeviceInfo {
     // What usable() lacks, for messages: "" when usable.
     std::string missing() const;
 };
+
+// Test seam: POPENGINE_VULKAN_MINIMUM_LIMITS=1 returns `info` with the limits popengine reads lowered (alignments
+// raised) to the Vulkan specification's required minimums (its "Required Limits" table), as every part of
+// popengine then sees them: the tile plan, the memory check, the allocation check, QL's chunks. So a test on
+// lavapipe runs as on the least roomy conformant device. Unset or 0: `info` as it is; any other value is refused.
+DeviceInfo with_limits_profile(DeviceInfo info);
 
 // Lists the physical devices the loader sees. Throws Error when no loader can be opened.
 std::vector<DeviceInfo> enumerate_devices();
@@ -121,6 +129,7 @@ private:
     VkDeviceSize size_ = 0;
     void* mapped_ = nullptr;
     bool coherent_ = true;
+    std::unique_ptr<NonCoherentShadow> shadow_;   // under the discrete-memory seam: what mapped_ shows
 };
 
 // A range of a buffer bound to one storage-buffer binding.
