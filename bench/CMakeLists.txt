@@ -35,3 +35,4 @@ add_executable(popengine_throughput
     ${CMAKE_CURRENT_SOURCE_DIR}/peers.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/stream.cpp)
 target_link_libraries(popengine_throughput PRIVATE popengine_lib Threads::Threads)
+target_compile_definitions(popengine_throughput PRIVATE POPENGINE_ARRAY_PEER="${CMAKE_CURRENT_SOURCE_DIR}/array_peer.py")

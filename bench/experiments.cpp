@@ -106,11 +106,11 @@ std::vector<ThroughputRow> measure_throughput(const std::vector<Backend*>& backe
             const std::uint32_t generations = generations_for(4e6, n);
             std::vector<double> loop;
             for (int r = 0; r < options.repeats; ++r) {
-                loop.push_back(plain_ga_loop(cost, n, generations, 0.05, 1u + r).evaluations_per_second());
+                loop.push_back(fast_ga_loop(cost, n, generations, 0.05, 1u + r).evaluations_per_second());
             }
-            row.loop_rate["plain C++ loop"] = median(loop);
-            row.generations["plain C++ loop"] = generations;
-            row.repeats["plain C++ loop"] = options.repeats;
+            row.loop_rate["fast plain C++ loop"] = median(loop);
+            row.generations["fast plain C++ loop"] = generations;
+            row.repeats["fast plain C++ loop"] = options.repeats;
         }
         if (pagmo_available()) {
             const std::uint32_t generations = generations_for(3e5, n);
@@ -379,7 +379,7 @@ int run_experiments(const Options& options) {
         for (std::size_t i = 0; i < throughput.size(); ++i) md << "---|";
         std::vector<std::string> engines;
         for (Backend* backend : backends) engines.push_back("popengine " + backend->name());
-        engines.insert(engines.end(), {"plain C++ loop", "pagmo2 sga"});
+        engines.insert(engines.end(), {"fast plain C++ loop", "pagmo2 sga"});
         for (const std::string& engine : engines) {
             md << "\n| " << engine << " | ";
             for (const ThroughputRow& row : throughput) md << (row.generations.count(engine) ? std::to_string(row.generations.at(engine)) + " " : "");
@@ -400,7 +400,7 @@ int run_experiments(const Options& options) {
         for (std::size_t i = 0; i < throughput.size(); ++i) md << "---|";
         for (Backend* backend : backends) {
             const std::string ours = "popengine " + backend->name();
-            for (const std::string peer : {"plain C++ loop", "pagmo2 sga"}) {
+            for (const std::string peer : {"fast plain C++ loop", "pagmo2 sga"}) {
                 md << "\n| " << ours << " / " << peer << " |";
                 for (const ThroughputRow& row : throughput) {
                     if (row.loop_rate.count(ours) && row.loop_rate.count(peer)) {

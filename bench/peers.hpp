@@ -15,6 +15,9 @@ public:
     explicit WholeMotionCost(const motion::Reference& reference);
     std::uint32_t genes() const { return std::uint32_t(original_.size()); }
     float gene_range() const { return gene_range_; }
+    std::uint32_t transforms() const { return transforms_; }
+    const std::vector<float>& start() const { return start_; }
+    const std::vector<float>& original() const { return original_; }
     template <typename Gene>
     float operator()(const Gene* chromosome) const {
         learnt_ = start_;
@@ -44,10 +47,17 @@ struct PeerRun {
     double evaluations_per_second() const { return seconds > 0 ? double(evaluations) / seconds : 0; }
 };
 
-// popengine's algorithm as a plain single-threaded loop: truncation to the best half, random pairs of distinct
-// survivors, two sibling children per pair blended with b drawn per gene (b and 1 - b), each gene then redrawn
-// in [-m, m] with probability `mutation_rate`; std::mt19937.
-PeerRun plain_ga_loop(const WholeMotionCost& cost, std::uint32_t population, std::uint32_t generations,
+// popengine's algorithm as the plain single-threaded loop a careful person writes (the yardstick): truncation to
+// the best half by std::nth_element, random pairs of distinct survivors, two sibling children per pair blended
+// with b drawn per gene (b and 1 - b), each gene then redrawn in [-m, m] with probability `mutation_rate`, both
+// children made, mutated and costed in one pass over the genes; xoshiro256+, one 64-bit draw per random number.
+PeerRun fast_ga_loop(const WholeMotionCost& cost, std::uint32_t population, std::uint32_t generations,
+                     double mutation_rate, std::uint32_t seed);
+
+// The same algorithm written naively (the yardstick of the first benchmarks): std::mt19937 through
+// std::uniform_real_distribution, three draws per gene pair, the whole population std::sort-ed every generation,
+// each child costed in a second pass.
+PeerRun naive_ga_loop(const WholeMotionCost& cost, std::uint32_t population, std::uint32_t generations,
                       double mutation_rate, std::uint32_t seed);
 
 // pagmo2's sga with its closest operators: truncated selection of the best half, sbx crossover, uniform

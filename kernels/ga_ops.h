@@ -26,6 +26,8 @@
 //   GA_OVERLAY_CLEAR(child), GA_OVERLAY_STORE(child, g, bits, mask), GA_OVERLAY_LOAD(child, g)
 //                                 a pair's scratch, per child (0 or 1) and gene: the bits of a mutated value, or
 //                                 GA_NOT_MUTATED; g is lane_uint for a store, uint for a load
+//   GA_MUTATE_IN_GENE_LOOP        defined (one lane only): mutations are drawn as the gene loop reaches them,
+//                                 and the overlay is not used
 //   GA_CONTEXT_PARAM, GA_CONTEXT_ARG   how the data reaches the functions (nothing in GLSL)
 #ifndef POPENGINE_KERNELS_GA_OPS_H
 #define POPENGINE_KERNELS_GA_OPS_H
@@ -63,11 +65,13 @@ struct GaPair {
 // How many genes to pass over before the next mutated one: the count of the geometric distribution's cumulative
 // thresholds <= a 31-bit word, exact in integers so every backend mutates the same genes. A branch-free binary
 // search: the thresholds ascend, so the count grows by each power of two whose last entry is still <= the word.
+// Every power of two from 2^31 down is tried (those past GA_GENES probe past the table and change nothing), so
+// the loop's trip count is a constant the shader compiler unrolls: llvmpipe counts every pass of a loop it keeps,
+// even one no lane takes, against its 65,535 an invocation, and the breed reaches this once per mutation.
 KERNEL_FN lane_uint ga_mutation_skip_search(GA_CONTEXT_PARAM lane_uint u) {
     lane_uint count = lanes_u(0u);
-    uint first_step = 1u;   // the largest power of two <= GA_GENES
-    while (first_step * 2u <= GA_GENES) first_step *= 2u;
-    for (uint step = first_step; step > 0u; step >>= 1u) {
+    for (uint bit = 32u; bit > 0u; --bit) {
+        uint step = 1u << (bit - 1u);
         lane_uint probe = count + step;
         lane_uint last = GA_MUTATION_THRESHOLD(lane_min(probe, lanes_u(GA_GENES)) - 1u);
         lane_uint threshold = lane_select(probe <= GA_GENES, last, lanes_u(0xFFFFFFFFu));
@@ -104,35 +108,74 @@ KERNEL_FN lane_uint ga_mutation_skip(GA_CONTEXT_PARAM float skip_scale, lane_uin
     return count;
 }
 
-// A child's mutations, drawn before its genes: its stream's words in order are the first skip, then for each
-// mutation its value and the skip to the next; gene positions are the skips' running sums. Every lane spends two
-// words per mutation, so the stream moves in step across lanes; the loop runs until every lane has passed the
-// last gene. Each mutated value lands in the child's overlay (GA_OVERLAY_STORE), where the gene loop finds it.
-KERNEL_FN void ga_draw_mutations(GA_CONTEXT_PARAM GaUniforms u, uint child, lane_uint child_index) {
-    GA_OVERLAY_CLEAR(child);
-    PhiloxBlock counter = philox_counter(lanes_u(0u), child_index, lanes_u(u.random_stream),
-                                         lanes_u(stream_tag(u.generation, PURPOSE_MUTATION)));
-    PhiloxBlock words = philox_block(counter, u.key_x, u.key_y);
-    lane_uint position = ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, words.x);
-    uint word = 1u;
-    while (lane_any(position < GA_GENES)) {
-        lane_mask mutates = position < GA_GENES;
-        lane_float value = philox_symmetric(philox_word(words, word % 4u), GA_GENE_RANGE(position % GA_TRANSFORMS));
-        GA_OVERLAY_STORE(child, position, lane_float_to_bits(value), mutates);
-        word += 1u;
-        if (word % 4u == 0u) {
-            counter.x = lanes_u(word / 4u);
-            words = philox_block(counter, u.key_x, u.key_y);
-        }
-        lane_uint next = position + 1u + ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, philox_word(words, word % 4u));
-        position = lane_select(mutates, next, position);
-        word += 1u;
-        if (word % 4u == 0u) {
-            counter.x = lanes_u(word / 4u);
-            words = philox_block(counter, u.key_x, u.key_y);
-        }
+// A child's mutations in gene order: its stream's words in order are the first skip, then for each mutation its
+// value and the skip to the next; gene positions are the skips' running sums. The cursor is at the next
+// mutation: `position` (GA_GENES or more: none left), its value in word `word` of the stream.
+struct GaMutationCursor {
+    PhiloxBlock counter;
+    PhiloxBlock words;   // block word / 4 of the stream
+    uint word;
+    lane_uint position;
+};
+
+KERNEL_FN void ga_next_mutation_word(GaUniforms u, KERNEL_INOUT(GaMutationCursor) c) {
+    c.word += 1u;
+    if (c.word % 4u == 0u) {
+        c.counter.x = lanes_u(c.word / 4u);
+        c.words = philox_block(c.counter, u.key_x, u.key_y);
     }
 }
+
+KERNEL_FN GaMutationCursor ga_first_mutation(GA_CONTEXT_PARAM GaUniforms u, lane_uint child_index) {
+    GaMutationCursor c;
+    c.counter = philox_counter(lanes_u(0u), child_index, lanes_u(u.random_stream),
+                               lanes_u(stream_tag(u.generation, PURPOSE_MUTATION)));
+    c.words = philox_block(c.counter, u.key_x, u.key_y);
+    c.position = ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, c.words.x);
+    c.word = 1u;
+    return c;
+}
+
+// The mutated value at the cursor's position.
+KERNEL_FN lane_float ga_mutation_value(GA_CONTEXT_PARAM GaMutationCursor c) {
+    return philox_symmetric(philox_word(c.words, c.word % 4u), GA_GENE_RANGE(c.position % GA_TRANSFORMS));
+}
+
+// Past the mutation at the cursor, in the lanes where `mutates` holds; every lane's stream moves two words.
+KERNEL_FN void ga_advance_mutation(GA_CONTEXT_PARAM GaUniforms u, KERNEL_INOUT(GaMutationCursor) c, lane_mask mutates) {
+    ga_next_mutation_word(u, c);
+    lane_uint next = c.position + 1u + ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, philox_word(c.words, c.word % 4u));
+    c.position = lane_select(mutates, next, c.position);
+    ga_next_mutation_word(u, c);
+}
+
+// A child's mutations, drawn before its genes into its overlay (GA_OVERLAY_STORE), where the gene loop finds
+// them. Every lane spends two words per mutation, so the stream moves in step across lanes; the loop runs until
+// every lane has passed the last gene.
+KERNEL_FN void ga_draw_mutations(GA_CONTEXT_PARAM GaUniforms u, uint child, lane_uint child_index) {
+    GA_OVERLAY_CLEAR(child);
+    GaMutationCursor c = ga_first_mutation(GA_CONTEXT_ARG u, child_index);
+    while (lane_any(c.position < GA_GENES)) {
+        lane_mask mutates = c.position < GA_GENES;
+        GA_OVERLAY_STORE(child, c.position, lane_float_to_bits(ga_mutation_value(GA_CONTEXT_ARG c)), mutates);
+        ga_advance_mutation(GA_CONTEXT_ARG u, c, mutates);
+    }
+}
+
+// Gene i of a child after mutation, taken from its cursor as the gene loop reaches it (GA_MUTATE_IN_GENE_LOOP):
+// no overlay, and so no scratch of G words per child. One lane only (the shaders): the cursor's stream word is
+// the lanes', and lanes mutate at different genes.
+#ifdef GA_MUTATE_IN_GENE_LOOP
+KERNEL_FN lane_float ga_mutated_in_order(GA_CONTEXT_PARAM GaUniforms u, KERNEL_INOUT(GaMutationCursor) c, uint i,
+                                         lane_float gene) {
+    lane_float result = gene;
+    if (c.position == i) {
+        result = ga_mutation_value(GA_CONTEXT_ARG c);
+        ga_advance_mutation(GA_CONTEXT_ARG u, c, true);
+    }
+    return result;
+}
+#endif
 
 // Gene i of a child after mutation: its overlay's value where it mutates.
 KERNEL_FN lane_float ga_mutated(GA_CONTEXT_PARAM uint child, uint i, lane_float gene) {
@@ -172,8 +215,13 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
     lane_uint second_cut;
     ga_crossover_cuts(GA_CONTEXT_ARG draws.x, draws.y, first_cut, second_cut);
     lane_uint crossover_mask = lanes_u(0u);
+#ifdef GA_MUTATE_IN_GENE_LOOP
+    GaMutationCursor first_mutations = ga_first_mutation(GA_CONTEXT_ARG u, pair.index * 2u);
+    GaMutationCursor second_mutations = ga_first_mutation(GA_CONTEXT_ARG u, pair.index * 2u + 1u);
+#else
     ga_draw_mutations(GA_CONTEXT_ARG u, 0u, pair.index * 2u);
     ga_draw_mutations(GA_CONTEXT_ARG u, 1u, pair.index * 2u + 1u);
+#endif
     ProblemCost first_running;
     ProblemCost second_running;
     problem_start(GA_CONTEXT_ARG first_running);
@@ -207,8 +255,13 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
                 first = lane_select(other, mother, father);
                 second = lane_select(other, father, mother);
             }
+#ifdef GA_MUTATE_IN_GENE_LOOP
+            first = ga_mutated_in_order(GA_CONTEXT_ARG u, first_mutations, i, first);
+            second = ga_mutated_in_order(GA_CONTEXT_ARG u, second_mutations, i, second);
+#else
             first = ga_mutated(GA_CONTEXT_ARG 0u, i, first);
             second = ga_mutated(GA_CONTEXT_ARG 1u, i, second);
+#endif
             GA_STORE_GENE(pair.first_child, i, first, pair.write_first);
             GA_STORE_GENE(pair.second_child, i, second, pair.write_second);
             problem_gene(GA_CONTEXT_ARG first_running, i, t, first);

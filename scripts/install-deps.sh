@@ -16,7 +16,7 @@ packages=(
 for group in "$@"; do
   case "$group" in
     mpi) packages+=(libopenmpi-dev openmpi-bin) ;;
-    bench) packages+=(libpagmo-dev) ;;
+    bench) packages+=(libpagmo-dev python3-numpy) ;;
     *) echo "popengine: unknown dependency group '$group' (expected mpi or bench)" >&2; exit 2 ;;
   esac
 done

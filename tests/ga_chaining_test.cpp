@@ -230,7 +230,8 @@ void expect_bitwise_equal(const pe::ga::Result& a, const pe::ga::Result& b) {
     EXPECT_EQ(a.bytes_from_backend, b.bytes_from_backend);
 }
 
-// lavapipe and the CPU backend (both without fused multiply-adds) agree bit for bit, islands included.
+// lavapipe and the CPU backend (both without fused multiply-adds) agree bit for bit, islands included; another
+// device by the one rule (tests/test_support.hpp).
 TEST(GaChaining, CpuAndVulkanAgreeBitForBit) {
     const pe::motion::Reference reference = pe::test::walk_reference(6, 4);
     Config config = chained_config(Chaining::learned);
@@ -239,7 +240,8 @@ TEST(GaChaining, CpuAndVulkanAgreeBitForBit) {
     config.acceptable_cost = 1.0;   // stops and restarts too
     auto cpu = pe::make_cpu_backend(0);
     auto vulkan = pe::make_vulkan_backend(std::nullopt);
-    expect_bitwise_equal(pe::ga::run(*cpu, reference, config), pe::ga::run(*vulkan, reference, config));
+    pe::test::expect_ga_runs_agree(*vulkan, "learned chaining, 2 islands", pe::ga::run(*cpu, reference, config),
+                                   pe::ga::run(*vulkan, reference, config));
 }
 
 // A resumed engine puts the checkpoint's bases back (the chained pose of its best chromosomes) and ends where the

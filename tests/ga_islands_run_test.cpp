@@ -91,10 +91,8 @@ TEST(GaIslandsRun, MigrantsMoveAndBothBackendsAgree) {
     const pe::ga::Result b = pe::ga::run(*vulkan, reference, config);
     // 2 settings x 4 clusters x 4 islands, 2 migrants each, at generations 3, 6, 9, 12.
     EXPECT_EQ(a.migrants_moved, 2u * 4 * 4 * 2 * 4);
-    ASSERT_EQ(a.populations.size(), b.populations.size());
-    for (std::size_t p = 0; p < a.populations.size(); ++p) {
-        EXPECT_EQ(a.populations[p].best_cost_curve, b.populations[p].best_cost_curve) << "population " << p;
-    }
+    EXPECT_EQ(b.migrants_moved, a.migrants_moved);
+    pe::test::expect_ga_runs_agree(*vulkan, "ring of 4 islands", a, b);
 }
 
 TEST(GaIslandsRun, MigrationChangesTheRunAndNoTopologyIsIsolatedIslands) {

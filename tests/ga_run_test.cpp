@@ -34,37 +34,16 @@ Config small_config(Layout layout) {
     return config;
 }
 
-// lavapipe and the -ffp-contract=off C++ agree bit for bit; a GPU that fuses multiply-adds may differ in the
-// last bits of a blend, and a rank could then flip: the bound holds for lavapipe and the CPU.
-constexpr float kCostBound = 1e-5f;
-
-void expect_same_results(const pe::ga::Result& a, const pe::ga::Result& b) {
-    ASSERT_EQ(a.populations.size(), b.populations.size());
-    for (std::size_t p = 0; p < a.populations.size(); ++p) {
-        EXPECT_EQ(a.populations[p].generations, b.populations[p].generations) << "population " << p;
-        ASSERT_EQ(a.populations[p].best_cost_curve.size(), b.populations[p].best_cost_curve.size());
-        for (std::size_t g = 0; g < a.populations[p].best_cost_curve.size(); ++g) {
-            const float x = a.populations[p].best_cost_curve[g];
-            const float y = b.populations[p].best_cost_curve[g];
-            ASSERT_NEAR(x, y, kCostBound * std::max(1.0f, std::abs(x))) << "population " << p << " generation " << g;
-        }
-    }
-    ASSERT_EQ(a.trials.size(), b.trials.size());
-    for (std::size_t t = 0; t < a.trials.size(); ++t) {
-        for (std::size_t i = 0; i < a.trials[t].learned.values.size(); ++i) {
-            ASSERT_NEAR(a.trials[t].learned.values[i], b.trials[t].learned.values[i], 1e-3) << "trial " << t;
-        }
-    }
-}
-
+// The backends agree by the one rule (tests/test_support.hpp): bit for bit on lavapipe.
 TEST(GaRun, CpuAndVulkanAgreeForEveryPairingAndMating) {
     const pe::motion::Reference reference = pe::test::walk_reference(5, 6);
     for (Layout layout : {Layout::clustered, Layout::whole_motion}) {
         SCOPED_TRACE(pe::ga::to_string(layout));
         auto cpu = pe::make_cpu_backend(0);
         auto vulkan = pe::make_vulkan_backend(std::nullopt);
-        expect_same_results(pe::ga::run(*cpu, reference, small_config(layout)),
-                            pe::ga::run(*vulkan, reference, small_config(layout)));
+        pe::test::expect_ga_runs_agree(*vulkan, "every setting, " + pe::ga::to_string(layout),
+                                       pe::ga::run(*cpu, reference, small_config(layout)),
+                                       pe::ga::run(*vulkan, reference, small_config(layout)));
     }
 }
 

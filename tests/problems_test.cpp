@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -126,7 +125,9 @@ TEST(Problems, TheGaReachesEveryOptimumAndTheBackendsAgree) {
     for (const Reach& reach : kReaches) {
         const pe::ga::Problem problem = pe::ga::benchmark_problem(reach.problem, reach.genes);
         std::vector<pe::ga::Result> results;
-        for (auto& backend : both_backends()) {
+        auto backends = both_backends();
+        const pe::Backend& vulkan = *backends[1];
+        for (auto& backend : backends) {
             results.push_back(pe::ga::run(*backend, problem, config));
             const pe::ga::TrialResult& trial = results.back().trials.at(0);
             ASSERT_EQ(trial.best_genes.size(), reach.genes);
@@ -134,11 +135,8 @@ TEST(Problems, TheGaReachesEveryOptimumAndTheBackendsAgree) {
                 << reach.problem << " on " << backend->name() << ": cost " << trial.cost;
             EXPECT_EQ(trial.cost_curve.size(), config.max_generations + 1u);
         }
-        const pe::ga::TrialResult& cpu = results[0].trials[0];
-        const pe::ga::TrialResult& vulkan = results[1].trials[0];
-        EXPECT_EQ(std::memcmp(cpu.best_genes.data(), vulkan.best_genes.data(), reach.genes * sizeof(float)), 0) << reach.problem;
-        EXPECT_EQ(std::memcmp(cpu.cost_curve.data(), vulkan.cost_curve.data(), cpu.cost_curve.size() * sizeof(float)), 0)
-            << reach.problem;
+        const std::string run = std::string(reach.problem) + " G" + std::to_string(reach.genes);
+        pe::test::expect_ga_runs_agree(vulkan, run, results[0], results[1]);
     }
 }
 

@@ -29,11 +29,15 @@ static_assert(sizeof(lane_float) == kCpuLanes * sizeof(float));
 KERNEL_FN lane_float lane_select(lane_mask m, lane_float a, lane_float b) { return m ? a : b; }
 KERNEL_FN lane_uint lane_select(lane_mask m, lane_uint a, lane_uint b) { return m ? a : b; }
 KERNEL_FN bool lane_any(lane_mask m) {
+#if defined(__AVX512F__)
+    return _mm512_test_epi32_mask((__m512i)m, (__m512i)m) != 0;
+#else
     std::uint64_t words[kWidth / 2];
     std::memcpy(words, &m, sizeof(m));
     std::uint64_t any = 0;
     for (std::uint64_t w : words) any |= w;
     return any != 0;
+#endif
 }
 KERNEL_FN lane_float lanes_f(float x) { return lane_float{} + x; }
 KERNEL_FN lane_uint lanes_u(std::uint32_t x) { return lane_uint{} + x; }
@@ -104,10 +108,27 @@ KERNEL_FN lane_uint gather(const std::uint32_t* base, lane_uint index) {
 // tile first holds the mutation overlays: child c's in columns 16c to 16c + 15.
 constexpr std::uint32_t kTileColumns = 2 * kCpuLanes;
 
+// The transforms T as the kernels' GA_TRANSFORMS: a uint, except that `lanes % T` (the mutated gene's transform)
+// is a float multiply and a correction rather than 16 integer divisions. Exact for lanes below 2^24: the float
+// product then misses the quotient by at most one.
+struct LaneDivisor {
+    std::uint32_t value;
+    float inverse;
+    explicit LaneDivisor(std::uint32_t d) : value(d), inverse(1.0f / float(d)) {}
+    operator std::uint32_t() const { return value; }
+    friend lane_uint operator%(lane_uint x, LaneDivisor d) {
+        const lane_uint quotient = __builtin_convertvector(__builtin_convertvector(x, lane_float) * d.inverse, lane_uint);
+        lane_uint rest = x - quotient * d.value;
+        rest = (lane_mask)rest < 0 ? rest + d.value : rest;
+        return rest >= d.value ? rest - d.value : rest;
+    }
+};
+
 struct LaneContext {
     const PopulationView& view;
     const float* parents;   // tile
     float* children;        // tile
+    LaneDivisor transforms;
 };
 
 KERNEL_FN lane_float tile_load(const float* tile, std::uint32_t g, lane_uint columns) {
@@ -120,16 +141,24 @@ KERNEL_FN void tile_store(float* tile, std::uint32_t g, lane_uint columns, lane_
     std::memcpy(tile + std::size_t(g) * kTileColumns + columns[0], &value, sizeof(value));
 }
 
-KERNEL_FN void overlay_store(float* tile, std::uint32_t child, lane_uint gene, lane_uint bits, lane_mask mask) {
+// Lanes masked out store to the tile's spare row (tile()), so the stores take no branch on the random mask.
+KERNEL_FN void overlay_store(float* tile, std::uint32_t genes, std::uint32_t child, lane_uint gene, lane_uint bits,
+                             lane_mask mask) {
     std::uint32_t* words = reinterpret_cast<std::uint32_t*>(tile) + child * kCpuLanes;
-    for (int l = 0; l < kWidth; ++l)
-        if (mask[l]) words[std::size_t(gene[l]) * kTileColumns + l] = bits[l];
+    const lane_uint row = mask ? gene : lanes_u(genes);
+#if defined(__AVX512F__)
+    const lane_uint lane_numbers{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+    const lane_uint index = row * kTileColumns + lane_numbers;
+    _mm512_i32scatter_epi32(words, (__m512i)index, (__m512i)bits, 4);
+#else
+    for (int l = 0; l < kWidth; ++l) words[std::size_t(row[l]) * kTileColumns + l] = bits[l];
+#endif
 }
 
 #define GA_CONTEXT_PARAM const LaneContext &ctx,
 #define GA_CONTEXT_ARG ctx,
 #define GA_GENES ctx.view.genes_per_chromosome
-#define GA_TRANSFORMS ctx.view.transforms
+#define GA_TRANSFORMS ctx.transforms
 #define GA_COST_KIND ctx.view.cost_kind
 #define GA_POSE_SIZE 64
 #define GA_GENE(slot, g) tile_load(ctx.parents, g, slot)
@@ -140,7 +169,7 @@ KERNEL_FN void overlay_store(float* tile, std::uint32_t child, lane_uint gene, l
 #define GA_GENE_RANGE(t) (lane_float) gather(reinterpret_cast<const std::uint32_t*>(ctx.view.gene_ranges), t)
 #define GA_OVERLAY_CLEAR(child) \
     for (std::uint32_t g = 0; g < GA_GENES; ++g) tile_store(ctx.children, g, lanes_u((child) * kCpuLanes), (lane_float)lanes_u(GA_NOT_MUTATED))
-#define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.children, child, g, bits, mask)
+#define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.children, GA_GENES, child, g, bits, mask)
 #define GA_OVERLAY_LOAD(child, g) (lane_uint) tile_load(ctx.children, g, lanes_u((child) * kCpuLanes))
 #include "ga_ops.h"
 
@@ -196,47 +225,52 @@ KERNEL_FN void transpose(lane_float (&rows)[kWidth]) {
 #undef POPENGINE_BUTTERFLY
 #undef POPENGINE_INDICES
 
-// `count` floats, at most a vector's: whole vectors as one move.
-KERNEL_FN void copy_floats(void* to, const void* from, std::uint32_t count) {
-    if (count == kCpuLanes) std::memcpy(to, from, sizeof(lane_float));
-    else std::memcpy(to, from, count * sizeof(float));
+// Genes [first, first + count) of rows[r] (r < 16, count <= 16) into tile columns `column` + r. A whole block
+// (count = 16, the compile-time case) stays in registers; a chromosome's last, partial one goes through memory.
+KERNEL_FN void stage_in_block(const float* const* rows, std::uint32_t first, std::uint32_t count, float* tile,
+                              std::uint32_t column) {
+    lane_float block[kWidth];
+    for (int r = 0; r < kWidth; ++r) {
+        block[r] = lane_float{};
+        std::memcpy(&block[r], rows[r] + first, count * sizeof(float));
+    }
+    transpose(block);
+    for (std::uint32_t j = 0; j < count; ++j) {
+        std::memcpy(tile + std::size_t(first + j) * kTileColumns + column, &block[j], sizeof(lane_float));
+    }
+}
+
+// Tile columns `column` + r, genes [first, first + count), back to rows[r] where rows[r] is not null.
+KERNEL_FN void stage_out_block(const float* tile, std::uint32_t column, std::uint32_t first, std::uint32_t count,
+                               float* const* rows) {
+    lane_float block[kWidth];
+    for (std::uint32_t j = 0; j < kCpuLanes; ++j) {
+        block[j] = lane_float{};
+        if (j < count) std::memcpy(&block[j], tile + std::size_t(first + j) * kTileColumns + column, sizeof(lane_float));
+    }
+    transpose(block);
+    for (int r = 0; r < kWidth; ++r) {
+        if (rows[r]) std::memcpy(rows[r] + first, &block[r], count * sizeof(float));
+    }
 }
 
 // Chromosome rows[r] (r < 16) into tile column `column` + r.
 void stage_in(const float* const* rows, std::uint32_t genes, float* tile, std::uint32_t column) {
-    for (std::uint32_t first = 0; first < genes; first += kCpuLanes) {
-        const std::uint32_t count = std::min(kCpuLanes, genes - first);
-        lane_float block[kWidth];
-        for (int r = 0; r < kWidth; ++r) {
-            block[r] = lane_float{};
-            copy_floats(&block[r], rows[r] + first, count);
-        }
-        transpose(block);
-        for (std::uint32_t j = 0; j < count; ++j) {
-            std::memcpy(tile + std::size_t(first + j) * kTileColumns + column, &block[j], sizeof(lane_float));
-        }
-    }
+    std::uint32_t first = 0;
+    for (; first + kCpuLanes <= genes; first += kCpuLanes) stage_in_block(rows, first, kCpuLanes, tile, column);
+    if (first < genes) stage_in_block(rows, first, genes - first, tile, column);
 }
 
 // Tile column `column` + r back to chromosome rows[r], where rows[r] is not null.
 void stage_out(const float* tile, std::uint32_t column, std::uint32_t genes, float* const* rows) {
-    for (std::uint32_t first = 0; first < genes; first += kCpuLanes) {
-        const std::uint32_t count = std::min(kCpuLanes, genes - first);
-        lane_float block[kWidth];
-        for (std::uint32_t j = 0; j < kCpuLanes; ++j) {
-            block[j] = lane_float{};
-            if (j < count) std::memcpy(&block[j], tile + std::size_t(first + j) * kTileColumns + column, sizeof(lane_float));
-        }
-        transpose(block);
-        for (int r = 0; r < kWidth; ++r) {
-            if (rows[r]) copy_floats(rows[r] + first, &block[r], count);
-        }
-    }
+    std::uint32_t first = 0;
+    for (; first + kCpuLanes <= genes; first += kCpuLanes) stage_out_block(tile, column, first, kCpuLanes, rows);
+    if (first < genes) stage_out_block(tile, column, first, genes - first, rows);
 }
 
-// Tiles for one group, kept per thread.
+// Tiles for one group, kept per thread: a row per gene and a spare one.
 float* tile(std::vector<float>& storage, std::uint32_t genes) {
-    storage.resize(std::size_t(genes) * kTileColumns);
+    storage.resize(std::size_t(genes + 1) * kTileColumns);
     return storage.data();
 }
 
@@ -251,7 +285,7 @@ void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const
     thread_local std::vector<float> parent_storage;
     thread_local std::vector<float> child_storage;
     const std::uint32_t genes = view.genes_per_chromosome;
-    const LaneContext ctx{view, tile(parent_storage, genes), tile(child_storage, genes)};
+    const LaneContext ctx{view, tile(parent_storage, genes), tile(child_storage, genes), LaneDivisor(view.transforms)};
     const float* fathers[kCpuLanes];
     const float* mothers[kCpuLanes];
     float* first_children[kCpuLanes];
@@ -302,7 +336,7 @@ void prefetch_rows(const PopulationView& view, const BredPair* pairs, std::uint3
 void initial_candidates(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
                         const std::uint32_t* slots, std::uint32_t count, bool store, float* costs) {
     thread_local std::vector<float> child_storage;
-    const LaneContext ctx{view, nullptr, tile(child_storage, view.genes_per_chromosome)};
+    const LaneContext ctx{view, nullptr, tile(child_storage, view.genes_per_chromosome), LaneDivisor(view.transforms)};
     lane_uint candidate;
     float* rows[kCpuLanes];
     for (std::uint32_t l = 0; l < kCpuLanes; ++l) {
@@ -316,7 +350,7 @@ void initial_candidates(const PopulationView& view, const PopulationDraws& draws
 
 void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs) {
     thread_local std::vector<float> parent_storage;
-    const LaneContext ctx{view, tile(parent_storage, view.genes_per_chromosome), nullptr};
+    const LaneContext ctx{view, tile(parent_storage, view.genes_per_chromosome), nullptr, LaneDivisor(view.transforms)};
     const float* rows[kCpuLanes];
     for (std::uint32_t l = 0; l < kCpuLanes; ++l) rows[l] = row_of(view, first + (l < count ? l : 0));
     stage_in(rows, view.genes_per_chromosome, const_cast<float*>(ctx.parents), 0);

@@ -8,6 +8,8 @@
 #include <tuple>
 
 #include "errors.hpp"
+#include "ga/rank_sort.hpp"
+#include "ga/run_size.hpp"
 #include "thread_pool.hpp"
 
 namespace pe::ga {
@@ -37,13 +39,13 @@ std::uint64_t rank_key(float cost, std::uint32_t slot) {
 void sort_keys(std::vector<std::uint64_t>& keys, ThreadPool* pool) {
     const std::size_t parts = pool ? pool->size() : 1;
     if (parts < 2 || keys.size() < 65536) {
-        std::sort(keys.begin(), keys.end());
+        radix_sort(keys.data(), keys.data() + keys.size());
         return;
     }
     std::vector<std::size_t> bounds(parts + 1);
     for (std::size_t i = 0; i <= parts; ++i) bounds[i] = keys.size() * i / parts;
     pool->parallel_for(parts, [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t i = begin; i < end; ++i) std::sort(keys.begin() + bounds[i], keys.begin() + bounds[i + 1]);
+        for (std::uint64_t i = begin; i < end; ++i) radix_sort(keys.data() + bounds[i], keys.data() + bounds[i + 1]);
     });
     for (std::size_t width = 1; width < parts; width *= 2) {
         for (std::size_t i = 0; i + width < parts; i += 2 * width) {
@@ -179,30 +181,6 @@ std::vector<std::uint32_t> choose_initial_candidates(Backend& backend, Batch& ba
     return chosen;
 }
 
-// Refuses a checkpoint this run cannot continue, before anything is allocated.
-void check_resumable(const Checkpoint& checkpoint, const Config& config, std::uint64_t expected_fingerprint,
-                     const BatchShape& shape, std::uint32_t runs, std::size_t base_values) {
-    if (checkpoint.fingerprint != expected_fingerprint) {
-        throw InputError("ga: the checkpoint " + config.resume_from +
-                         " comes from another configuration or reference motion: only --mi may differ from the run "
-                         "that wrote it");
-    }
-    if (checkpoint.shape.populations != shape.populations || checkpoint.shape.chromosomes != shape.chromosomes ||
-        checkpoint.shape.genes != shape.genes || checkpoint.motion_error_curves.size() != runs) {
-        throw InputError("ga: the checkpoint " + config.resume_from + " holds a batch of " +
-                         checkpoint.shape.to_string() + ", this run needs " + shape.to_string());
-    }
-    if (checkpoint.bases.size() != base_values) {
-        throw InputError("ga: the checkpoint " + config.resume_from + " holds " + std::to_string(checkpoint.bases.size()) +
-                         " cluster base values, this run needs " + std::to_string(base_values));
-    }
-    if (checkpoint.generation > config.max_generations) {
-        throw InputError("ga: the checkpoint " + config.resume_from + " is at generation " +
-                         std::to_string(checkpoint.generation) + ", beyond the maximum generations MI " +
-                         std::to_string(config.max_generations));
-    }
-}
-
 // A child record as the device receives it; its cost comes back as 4 bytes.
 constexpr std::uint64_t kChildRecordBytes = 16;
 
@@ -240,8 +218,9 @@ struct Engine::Definition {
     std::uint64_t fingerprint = 0;
 };
 
-Engine::Definition Engine::walk(const motion::Reference& reference, const Config& config) {
+Engine::Definition Engine::walk(const Backend& backend, const motion::Reference& reference, const Config& config) {
     config.validate();
+    check_walk_fits(backend, reference, config);
     Definition walk{reference, {}, config.layout == Layout::clustered ? reference.frames : 1, gene_ranges_of(reference),
                     fingerprint(config, reference)};
     walk.targets = targets_for(reference, config.layout, config.cost, std::uint32_t(config.settings.size() * config.trials),
@@ -249,9 +228,10 @@ Engine::Definition Engine::walk(const motion::Reference& reference, const Config
     return walk;
 }
 
-Engine::Definition Engine::definition_of(const Problem& problem, const Config& config) {
+Engine::Definition Engine::definition_of(const Backend& backend, const Problem& problem, const Config& config) {
     config.validate();
     problem.validate();
+    check_problem_fits(backend, problem, config);
     if (config.follow_motion_error) throw InputError("ga: following the motion error needs the walk, not a problem");
     Definition definition{std::nullopt, {}, 1, {problem.gene_range}, fingerprint(config, problem)};
     Targets& targets = definition.targets;
@@ -266,10 +246,10 @@ Engine::Definition Engine::definition_of(const Problem& problem, const Config& c
 }
 
 Engine::Engine(Backend& backend, const motion::Reference& reference, const Config& config)
-    : Engine(backend, config, walk(reference, config)) {}
+    : Engine(backend, config, walk(backend, reference, config)) {}
 
 Engine::Engine(Backend& backend, const Problem& problem, const Config& config)
-    : Engine(backend, config, definition_of(problem, config)) {}
+    : Engine(backend, config, definition_of(backend, problem, config)) {}
 
 Engine::Engine(Backend& backend, const Config& config, Definition definition)
     : backend_(backend), reference_(std::move(definition.reference)), config_(config),
@@ -321,6 +301,7 @@ void Engine::set_parameters(const std::vector<float>& gene_ranges) {
 void Engine::start() {
     const BatchShape& shape = batch_->shape();
     const std::uint32_t n = shape.chromosomes;
+    check_candidates_fit(shape.populations, n, config_.oversample);
     std::vector<float> costs(shape.chromosome_count());
     backend_.write_initial_population(*batch_, choose_initial_candidates(backend_, *batch_, config_.oversample), costs);
     totals_.evaluations += std::uint64_t(config_.oversample + 1) * shape.chromosome_count();
@@ -344,6 +325,9 @@ void Engine::resume(Checkpoint checkpoint) {
     totals_.evaluations = checkpoint.evaluations;
     totals_.bytes_to_backend = checkpoint.bytes_to_backend;
     totals_.bytes_from_backend = checkpoint.bytes_from_backend;
+    totals_.migrants_moved = checkpoint.migrants_moved;
+    totals_.migrants_sent = checkpoint.migrants_sent;
+    totals_.migrants_received = checkpoint.migrants_received;
     generation_ = checkpoint.generation;
     if (chains_learned_) restore_bases(checkpoint.bases);
 }
@@ -431,7 +415,17 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
         throw;
     }
     for (std::size_t h = 0; h < halves; ++h) {
-        backend_.finish_breed(*batch_, std::uint32_t(h));
+        try {
+            backend_.finish_breed(*batch_, std::uint32_t(h));
+        } catch (...) {
+            // A failed wait on half 0 (a lost device) ends half 1 too, so that its error is the one reported, not
+            // a later call's refusal of the half left in flight.
+            try {
+                if (h + 1 < halves) backend_.finish_breed(*batch_, std::uint32_t(h + 1));
+            } catch (...) {
+            }
+            throw;
+        }
         for_each_population(backend_.threads(), bounds[h + 1] - bounds[h], [&](std::size_t i, ThreadPool* sort_pool) {
             take_children(running, bounds[h] + i, sort_pool);
         });
@@ -653,6 +647,7 @@ bool Engine::checkpoint_due() const {
 void Engine::checkpoint(const std::string& path) const {
     const Checkpoint state{fingerprint_, generation_, batch_->shape(), states_, motion_error_curves_,
                            totals_.evaluations, totals_.bytes_to_backend, totals_.bytes_from_backend,
+                           totals_.migrants_moved, totals_.migrants_sent, totals_.migrants_received,
                            backend_.read_genes(*batch_), chains_learned_ ? bases() : std::vector<float>{}};
     write_checkpoint(path, state);
 }

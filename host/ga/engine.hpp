@@ -17,8 +17,9 @@
 //
 // One generation g = step(), g = 1 .. MI:
 //     for each population p still running:                          (all of them at once, threaded / on device;
-//                                                                   Vulkan: two halves, the host pairing and
-//                                                                   ranking one while the device breeds the other)
+//                                                                   Vulkan on a GPU: two halves, the host
+//                                                                   pairing and ranking one while the device
+//                                                                   breeds the other; on a CPU device one)
 //         Nk = round(keep x N) survivors: the best Nk of the sorted order; the other N - Nk slots take children
 //         pairs = choose_pairs(pairing, survivors' costs, ceil((N - Nk) / 2), tournament size,
 //                              Philox(seed, stream p, g, PURPOSE_PAIRING))
@@ -120,8 +121,8 @@ public:
 private:
     struct MigrationPlan;
     struct Definition;
-    static Definition walk(const motion::Reference& reference, const Config& config);
-    static Definition definition_of(const Problem& problem, const Config& config);
+    static Definition walk(const Backend& backend, const motion::Reference& reference, const Config& config);
+    static Definition definition_of(const Backend& backend, const Problem& problem, const Config& config);
     Engine(Backend& backend, const Config& config, Definition definition);
 
     const Setting& setting_of(std::uint32_t population) const;
