@@ -46,7 +46,9 @@ TEST(CliLearn, AFailedRunLeavesTheExistingResultsAlone) {
     pe::test::TemporaryFolder folder("learn_keep");
     const fs::path out = folder.path() / "results";
     fs::create_directories(out);
-    std::ofstream(out / ".popengine-results") << "";   // an earlier run's folder, which learn may replace
+    // An earlier run's folder, which learn may replace: its marker lists the files that run wrote.
+    std::ofstream(out / ".popengine-results")
+        << "popengine results: popengine replaces this folder whole while it holds only these files\nearlier.txt\n";
     std::ofstream(out / "earlier.txt") << "an earlier run's results";
     const fs::path broken = folder.path() / "broken.bvh";
     std::ofstream(broken) << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n";
@@ -194,8 +196,8 @@ TEST(CliLearn, LearnsAGeneratedSkeletonWithNoFlags) {
     }
 }
 
-// preview.svg loops the three clips' 25 frames: one discrete visibility animation per frame and clip, each lasting
-// the cycle (25 x the resampled frame time, 0.0083333 s x 131 / 25).
+// preview.svg loops the three clips at the source's frame rate: one discrete visibility animation per shown frame
+// and clip, each lasting the cycle (131 rows x 0.0083333 s).
 TEST(CliLearn, PreviewAnimatesEveryFrameOfTheThreeClipsOverOneCycle) {
     pe::test::TemporaryFolder folder("learn_preview");
     const fs::path out = folder.path() / "results";
@@ -207,7 +209,7 @@ TEST(CliLearn, PreviewAnimatesEveryFrameOfTheThreeClipsOverOneCycle) {
         ++animations;
         EXPECT_EQ(svg.compare(svg.find("dur=\"", at), 13, "dur=\"1.0917s\""), 0) << svg.substr(at, 200);
     }
-    EXPECT_EQ(animations, 3u * 25u);
+    EXPECT_EQ(animations, 3u * 44u);   // the cycle's 131 source rows at 120 fps, every third shown: 0, 3, ... 129
     EXPECT_EQ(svg.find("NaN"), std::string::npos);
 }
 
@@ -257,7 +259,8 @@ void expect_loops(const fs::path& input, const fs::path& out) {
     const int start_row = summary.at("cycle").at("start_row").get<int>(), end_row = summary.at("cycle").at("end_row").get<int>();
     for (const char* name : {"ga_learned.bvh", "ql_learned.bvh"}) {
         const pe::motion::Clip learned = pe::motion::read_bvh_file((out / name).string());
-        ASSERT_EQ(learned.frame_count, 25u);
+        ASSERT_EQ(learned.frame_count, std::uint32_t(end_row - start_row)) << "one row per source row of the cycle";
+        EXPECT_EQ(learned.frame_time, original.frame_time);
         for (std::size_t t = 0; t < channels.size(); ++t) {
             const std::string joint = channels[t].substr(0, channels[t].find('.'));
             const std::string channel = channels[t].substr(channels[t].find('.') + 1);
@@ -267,7 +270,7 @@ void expect_loops(const fs::path& input, const fs::path& out) {
             for (std::uint32_t row = 1; row < reference.frame_count; ++row)
                 normal = std::max(normal, std::abs(reference.value(row, column) - reference.value(row - 1, column)));
             const float stride = t == 0 ? original.value(end_row, column) - original.value(start_row, column) : 0.0f;
-            const float seam = learned.value(0, column) + stride - learned.value(24, column);
+            const float seam = learned.value(0, column) + stride - learned.value(learned.frame_count - 1, column);
             EXPECT_LE(std::abs(seam), normal) << name << " " << channels[t];
         }
     }
@@ -289,6 +292,8 @@ TEST(CliLearn, TheLearnedClipsLoopOnAGeneratedSkeleton) {
     const fs::path out = folder.path() / "results";
     ASSERT_EQ(pe::test::run_cli(std::string("learn ") + kQuick + " --bvh " + bvh.string() + " --out " + out.string()).exit_code, 0);
     expect_loops(bvh, out);
+    for (const char* picture : {"filmstrip.svg", "preview.svg"})   // Z up: the walker still stands
+        EXPECT_GT(pe::test::first_skeleton_aspect(out / picture), 1.2) << picture;
 }
 
 // Each controller's written best run (its loop closed) keeps the pelvis height `height_channel` within half the
@@ -336,6 +341,45 @@ TEST(CliLearn, TheWrittenClipsKeepTheHipHeightWithinHalfItsRange) {
         pe::test::run_cli("learn --backend cpu --bvh " + bvh.string() + " --out " + generated.string());
     ASSERT_EQ(learned.exit_code, 0) << learned.output;
     expect_hip_height_within_half_its_range(generated, "Hips.Zposition");
+}
+
+}  // namespace
+
+namespace {
+
+// A channel given in --channels that never moves is refused, naming it; the same rig learns with no flags.
+TEST(CliLearn, AGivenConstantChannelIsRefused) {
+    pe::test::TemporaryFolder folder("learn_constant");
+    const fs::path out = folder.path() / "results";
+    const fs::path bandai = fs::path(POPENGINE_TEST_DATA_DIR) / "bandai2_walk_active_001.bvh";
+    const pe::test::CommandResult run = pe::test::run_cli(
+        std::string("learn ") + kQuick + " --bvh " + bandai.string() +
+        " --channels joint_Root.Zposition,Hips.Yposition,UpperLeg_L.Yrotation --out " + out.string());
+    EXPECT_EQ(run.exit_code, 2) << run.output;
+    EXPECT_NE(run.output.find("--channels joint_Root.Zposition is 0 on every motion row"), std::string::npos) << run.output;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+// With the cycle rows given, a clip with no full cycle of its own learns without the "no cycle" warning, which
+// inspect prints; without them, learn refuses it.
+TEST(CliLearn, GivenCycleRowsNeedNoDetectedCycle) {
+    pe::test::TemporaryFolder folder("learn_given_cycle");
+    pe::motion::Clip clip = pe::test::bundled_walk_file();
+    clip.frame_count = 151;   // one heel strike of each foot
+    clip.motion.resize(std::size_t(151) * clip.channel_count());
+    const fs::path bvh = folder.path() / "short.bvh";
+    pe::motion::write_bvh_file(bvh.string(), clip);
+    const std::string inspected = pe::test::run_cli("inspect " + bvh.string()).output;
+    EXPECT_NE(inspected.find("warning: no regular gait cycle found"), std::string::npos) << inspected;
+    const pe::test::CommandResult run = pe::test::run_cli(std::string("learn ") + kQuick + " --bvh " + bvh.string() +
+                                                          " --cycle-start 20 --cycle-end 140 --out " +
+                                                          (folder.path() / "results").string());
+    EXPECT_EQ(run.exit_code, 0) << run.output;
+    EXPECT_EQ(run.output.find("cycle found"), std::string::npos) << run.output;
+    const pe::test::CommandResult none = pe::test::run_cli(std::string("learn ") + kQuick + " --bvh " + bvh.string() +
+                                                           " --out " + (folder.path() / "none").string());
+    EXPECT_EQ(none.exit_code, 2) << none.output;
+    EXPECT_NE(none.output.find("no regular gait cycle found"), std::string::npos) << none.output;
 }
 
 }  // namespace

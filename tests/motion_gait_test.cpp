@@ -161,3 +161,54 @@ TEST(MotionGait, AnotherAxisOrderGivesTheSameGait) {
 }
 
 }  // namespace
+
+namespace {
+
+pe::motion::Clip first_rows(pe::motion::Clip clip, std::uint32_t rows) {
+    clip.frame_count = rows;
+    clip.motion.resize(std::size_t(rows) * clip.channel_count());
+    return clip;
+}
+
+}  // namespace
+
+// A pelvis channel that never moves is learned only where none moves, and then with a warning naming it.
+TEST(MotionGait, AConstantPelvisHeightIsWarnedAbout) {
+    pe::motion::Clip clip = bundled_walk_file();
+    const int column = clip.channel_index("Hips", "Yposition");
+    for (std::uint32_t row = 0; row < clip.frame_count; ++row) clip.motion[std::size_t(row) * clip.channel_count() + column] = 16.0f;
+    const GaitAnalysis gait = analyse_gait(clip);
+    EXPECT_EQ(gait.channels[1], "Hips.Yposition");
+    ASSERT_EQ(gait.warnings.size(), 1u);
+    EXPECT_NE(gait.warnings[0].find("Hips.Yposition, the pelvis vertical translation, is constant"), std::string::npos)
+        << gait.warnings[0];
+    EXPECT_EQ(pe::motion::constant_value(clip, "Hips.Yposition", 1), 16.0f);
+    EXPECT_FALSE(pe::motion::constant_value(clip, "Hips.Zposition", 1));
+}
+
+// --up replaces the axis found; the text names a signed file axis.
+TEST(MotionGait, AGivenUpAxisIsUsed) {
+    EXPECT_EQ(pe::motion::parse_axis("+z", "--up"), glm::vec3(0, 0, 1));
+    EXPECT_EQ(pe::motion::parse_axis("-Y", "--up"), glm::vec3(0, -1, 0));
+    EXPECT_EQ(pe::motion::parse_axis("x", "--up"), glm::vec3(1, 0, 0));
+    for (const char* bad : {"", "w", "+", "zz", "-+x"}) EXPECT_THROW(pe::motion::parse_axis(bad, "--up"), pe::InputError) << bad;
+    const GaitAnalysis found = analyse_gait(bundled_walk_file());
+    EXPECT_NE(found.up_method.find("from the motion"), std::string::npos) << found.up_method;
+    const GaitAnalysis given = analyse_gait(bundled_walk_file(), 25, glm::vec3(0, 1, 0));
+    EXPECT_EQ(given.up_method, "given (--up)");
+    EXPECT_EQ(given.strikes.left, found.strikes.left);
+}
+
+// Regular: within 25% of the median stride. The bundled walk's strides are 131, 126 and 129 rows (median 129).
+TEST(MotionGait, OnlyACycleNearTheMedianStrideIsRegular) {
+    const GaitAnalysis gait = analyse_gait(bundled_walk_file());
+    EXPECT_EQ(gait.median_stride, 129);
+    EXPECT_TRUE(gait.regular(129 * 0.75 + 0.01));
+    EXPECT_TRUE(gait.regular(129 * 1.25 - 0.01));
+    EXPECT_FALSE(gait.regular(129 * 0.75 - 0.01));
+    EXPECT_FALSE(gait.regular(129 * 1.25 + 0.01));
+    // Rows 0 to 150 hold one heel strike of each foot: no cycle, and no stride to judge one by.
+    const GaitAnalysis cut = analyse_gait(first_rows(bundled_walk_file(), 151));
+    EXPECT_FALSE(cut.cycle);
+    EXPECT_FALSE(cut.regular(129));
+}

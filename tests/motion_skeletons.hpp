@@ -3,6 +3,9 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <functional>
 #include <string>
 
@@ -45,7 +48,8 @@ inline Clip without_row_0(Clip clip) {
     return clip;
 }
 
-// Every joint below the root gets X/Y/Zposition channels (value 0, so the offsets stay the bones) before its own.
+// Every joint below the root gets X/Y/Zposition channels holding its offset (the bone, as a position channel
+// holds it) before its own.
 inline Clip six_channels_per_joint(const Clip& clip) {
     Clip result = clip;
     result.motion.clear();
@@ -57,7 +61,8 @@ inline Clip six_channels_per_joint(const Clip& clip) {
     for (std::uint32_t row = 0; row < clip.frame_count; ++row) {
         std::uint32_t column = 0;
         for (std::size_t j = 0; j < clip.joints.size(); ++j) {
-            if (j > 0 && !clip.joints[j].end_site) result.motion.insert(result.motion.end(), {0.0f, 0.0f, 0.0f});
+            const glm::vec3 offset = clip.joints[j].offset;   // a position channel holds the joint's place, as Bandai-Namco's do
+            if (j > 0 && !clip.joints[j].end_site) result.motion.insert(result.motion.end(), {offset.x, offset.y, offset.z});
             for (std::size_t c = 0; c < clip.joints[j].channels.size(); ++c)
                 result.motion.push_back(clip.motion[std::size_t(row) * width + column++]);
         }
@@ -126,6 +131,23 @@ inline Clip xyz_order(const Clip& clip) {
         first += std::uint32_t(count);
     }
     return result;
+}
+
+// The first skeleton drawn in an SVG picture (its first <g> of <line>s): its height over its width on the page.
+// A walker seen from the side is taller than wide; one lying on its side, or seen along the walk, is not.
+inline double first_skeleton_aspect(const std::filesystem::path& svg_file) {
+    std::ifstream in(svg_file);
+    const std::string svg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t begin = svg.find("<g "), end = svg.find("</g>", begin);
+    double low[2] = {1e30, 1e30}, high[2] = {-1e30, -1e30};
+    for (std::size_t at = svg.find("<line ", begin); at < end; at = svg.find("<line ", at + 1))
+        for (const char* name : {" x1=\"", " y1=\"", " x2=\"", " y2=\""}) {
+            const double value = std::stod(svg.substr(svg.find(name, at) + 5));
+            const int axis = name[1] == 'x' ? 0 : 1;
+            low[axis] = std::min(low[axis], value);
+            high[axis] = std::max(high[axis], value);
+        }
+    return (high[1] - low[1]) / (high[0] - low[0]);
 }
 
 }  // namespace pe::test

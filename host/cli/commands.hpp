@@ -1,4 +1,7 @@
 #pragma once
+#include <vector>
+
+#include "cli/flags.hpp"
 
 namespace pe::cli {
 
@@ -9,5 +12,8 @@ int run_ql(int argc, char** argv);
 int run_ga(int argc, char** argv);
 int run_learn(int argc, char** argv);
 int run_inspect(int argc, char** argv);
+
+// popengine learn's flag table, for the Python module's keywords.
+std::vector<Flag> learn_command_flags();
 
 }  // namespace pe::cli

@@ -20,6 +20,7 @@ std::vector<Flag> reference_flags() {
                                         "found from the foot kinematics; the bundled walk's is 55)", 0, 1e7},
         {"cycle-end", Kind::real, "", "MOTION row where the next cycle starts (default: the same foot's next heel strike)", 0, 1e7},
         {"frames", Kind::integer, "25", "frames F the cycle is resampled to", 1, 10000},
+        {"up", Kind::text, "", "the BVH's up axis (+x -x +y -y +z -z; default: found from the motion, as inspect shows)"},
     };
 }
 
@@ -52,6 +53,23 @@ void warn_unless_one_stride(const LoadedReference& loaded) {
               << "to the same foot's next) is about " << stride << " rows; popengine inspect shows the heel strikes\n";
 }
 
+// A channel that never moves has nothing to learn, and its closing step has no scale: a given one is refused.
+void refuse_constant_channels(const LoadedReference& loaded) {
+    for (const std::string& channel : loaded.spec.channels) {
+        std::optional<float> value;
+        try {
+            value = motion::constant_value(loaded.clip, channel, loaded.spec.drop_first_row ? 1 : 0);
+        } catch (const InputError&) {
+            continue;   // a missing channel: extract_reference names it
+        }
+        if (!value) continue;
+        std::string text;
+        motion::append_number(text, *value);
+        throw InputError(loaded.source + ": --channels " + channel + " is " + text + " on every motion row: nothing "
+                         "to learn (popengine inspect shows the channels that move the pelvis)");
+    }
+}
+
 void choose_cycle(LoadedReference& loaded, const Flags& flags) {
     if (flags.given("cycle-start") != flags.given("cycle-end"))
         throw InputError("give --cycle-start and --cycle-end together, or neither (the cycle is then found from the heel strikes)");
@@ -65,8 +83,8 @@ void choose_cycle(LoadedReference& loaded, const Flags& flags) {
         return;
     }
     if (!loaded.gait->cycle)
-        throw InputError(loaded.source + ": no full gait cycle found (a foot needs two heel strikes); give --cycle-start and "
-                         "--cycle-end (popengine inspect shows what was found)");
+        throw InputError(loaded.source + ": no regular gait cycle found (a foot needs two heel strikes within 25% of "
+                         "the median stride); give --cycle-start and --cycle-end (popengine inspect shows what was found)");
     const motion::Cycle& cycle = *loaded.gait->cycle;
     loaded.spec.cycle_start_row = cycle.start_row;
     loaded.spec.cycle_end_row = cycle.end_row;
@@ -90,7 +108,9 @@ LoadedReference load_reference(const Flags& flags) {
     loaded.spec.frames = std::uint32_t(flags.integer("frames"));
     const bool everything_given = flags.given("channels") && flags.given("cycle-start");
     try {
-        loaded.gait = motion::analyse_gait(loaded.clip, loaded.spec.frames);
+        const std::optional<glm::vec3> up =
+            flags.given("up") ? std::optional(motion::parse_axis(flags.text("up"), "--up")) : std::nullopt;
+        loaded.gait = motion::analyse_gait(loaded.clip, loaded.spec.frames, up);
     } catch (const InputError& error) {
         if (!everything_given) throw InputError(loaded.source + ": " + error.what());
     }
@@ -98,6 +118,7 @@ LoadedReference load_reference(const Flags& flags) {
     loaded.spec.drop_first_row = loaded.gait && loaded.gait->t_pose_row_0;
     loaded.channels_method = flags.given("channels") ? "given" : "detected";
     loaded.spec.channels = flags.given("channels") ? split_list(flags.text("channels")) : loaded.gait->channels;
+    if (flags.given("channels")) refuse_constant_channels(loaded);
     choose_cycle(loaded, flags);
     if (loaded.gait && !flags.given("channels"))
         for (const std::string& warning : loaded.gait->warnings) std::cerr << "popengine: warning: " << warning << "\n";

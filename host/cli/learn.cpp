@@ -15,11 +15,13 @@
 #include "cli/common_flags.hpp"
 #include "cli/ga_output.hpp"
 #include "cli/json.hpp"
+#include "cli/learn_outcome.hpp"
 #include "cli/output_paths.hpp"
 #include "errors.hpp"
 #include "ga/ga.hpp"
 #include "motion/bvh.hpp"
 #include "motion/loop.hpp"
+#include "printable.hpp"
 #include "ql/ql.hpp"
 #include "report/svg.hpp"
 
@@ -49,85 +51,15 @@ void write_text(const std::string& path, const std::string& text) {
     motion::write_file_atomically(path, [&](std::ostream& out) { out << text; });
 }
 
-double mean_abs_difference(const motion::Reference& a, const motion::Reference& b) {
-    double sum = 0;
-    for (std::size_t i = 0; i < a.values.size(); ++i) sum += std::abs(a.values[i] - b.values[i]);
-    return sum / double(a.values.size());
-}
-
 std::vector<Flag> learn_flags() {
     using Kind = Flag::Kind;
     return {
         {"runs", Kind::integer, "25", "independent runs of each controller: GA trials and QL characters (the best and the mean are reported)", 1, 1e6},
-        {"ql-iterations", Kind::integer, "20", "QL: iterations (the paper: 20)", 1, 1e6},
+        {"ql-iterations", Kind::integer, "100", "QL: iterations (the paper: 20; learn: as many as the GA's MI generations)", 1, 1e6},
         {"ql-steps", Kind::integer, "40", "QL: steps per iteration (the paper: 20 or 40)", 1, 1e6},
-        {"out", Kind::text, "results", "the results folder, replaced whole when the run succeeds (only a new, empty or earlier results folder)"},
+        {"out", Kind::text, "results", "the results folder, replaced whole when the run succeeds (only a new, empty or earlier results folder; "
+         "a character device such as /dev/null takes every file, to discard them)"},
     };
-}
-
-// What one controller's runs did, as the table, the Figure 8 files and summary.json report it. The budget is
-// counted in error terms: one |learned - original| of one channel at one frame, what a GA cost and a QL reward
-// are made of, so the two controllers' work compares however each spends it.
-struct Outcome {
-    std::string label;
-    std::uint32_t iterations = 0;        // GA: generations of the slowest trial; QL: iterations
-    std::vector<double> final_errors;    // per run: mean |learned - original|
-    std::uint32_t best_run = 0;          // the lowest final error, first on ties
-    double terms_per_run = 0;
-    std::string budget;                  // how terms_per_run is counted
-    double seconds = 0;
-    // Per iteration (the GA: 0 = the initial population; QL: 0 has no measurement, NaN): the lowest and the mean
-    // error over the runs.
-    std::vector<double> curve_best, curve_mean;
-
-    double best() const { return final_errors[best_run]; }
-    double mean() const { return std::accumulate(final_errors.begin(), final_errors.end(), 0.0) / double(final_errors.size()); }
-};
-
-std::uint32_t lowest(const std::vector<double>& values) {
-    return std::uint32_t(std::min_element(values.begin(), values.end()) - values.begin());
-}
-
-Outcome ga_outcome(const ga::Config& config, const ga::Result& result, const motion::Reference& reference) {
-    Outcome outcome;
-    const ga::Setting setting = result.trials.front().setting;
-    outcome.label = "GA " + ga::to_string(setting.pairing) + "/" + ga::to_string(setting.mating) + ", N=" +
-                    std::to_string(config.population);
-    for (const ga::TrialResult& trial : result.trials) {
-        outcome.iterations = std::max(outcome.iterations, trial.steps);
-        outcome.final_errors.push_back(trial.motion_error);
-    }
-    outcome.best_run = lowest(outcome.final_errors);
-    const std::uint64_t genes = config.layout == ga::Layout::clustered ? reference.transforms()
-                                                                       : std::uint64_t(reference.frames) * reference.transforms();
-    outcome.terms_per_run = double(result.evaluations * genes) / double(result.trials.size());
-    outcome.budget = "chromosomes costed (the initial candidates included) x " + std::to_string(genes) +
-                     " genes each, per trial";
-    outcome.seconds = result.seconds;
-    // Every trial of one batch records its curve at every generation, so the curves have one length.
-    for (std::size_t i = 0; i < result.trials.front().motion_error_curve.size(); ++i) {
-        std::vector<double> at;
-        for (const ga::TrialResult& trial : result.trials) at.push_back(trial.motion_error_curve[i]);
-        outcome.curve_best.push_back(at[lowest(at)]);
-        outcome.curve_mean.push_back(std::accumulate(at.begin(), at.end(), 0.0) / double(at.size()));
-    }
-    return outcome;
-}
-
-Outcome ql_outcome(const ql::Config& config, const ql::Result& result) {
-    Outcome outcome;
-    outcome.label = "QL " + std::to_string(config.steps) + " steps";
-    outcome.iterations = result.iterations;
-    for (std::uint32_t c = 0; c < result.characters; ++c) outcome.final_errors.push_back(result.final_error(c));
-    outcome.best_run = result.best_character;
-    outcome.terms_per_run = double(result.q_updates) / double(result.characters);
-    outcome.budget = "Q-updates (one reward each) per character: iterations x steps x frames x channels";
-    outcome.seconds = result.learn_seconds;
-    outcome.curve_best = {std::numeric_limits<double>::quiet_NaN()};
-    outcome.curve_mean = {std::numeric_limits<double>::quiet_NaN()};
-    outcome.curve_best.insert(outcome.curve_best.end(), result.error_min.begin(), result.error_min.end());
-    outcome.curve_mean.insert(outcome.curve_mean.end(), result.error_mean.begin(), result.error_mean.end());
-    return outcome;
 }
 
 // learn runs one GA setting with --runs trials, so that both controllers have as many runs.
@@ -144,10 +76,10 @@ void check_ga_flags(const Flags& flags, const ga::Config& config) {
 void write_error_per_iteration(const outputs::ResultsFolder& folder, const std::string& source,
                                const motion::Reference& reference, const Outcome& ga, const Outcome& ql) {
     const double values = double(reference.frames) * reference.transforms();
-    const std::size_t rows = std::max(ga.curve_best.size(), ql.curve_best.size());
-    const auto cell = [](std::ostream& out, const std::vector<double>& curve, std::size_t i, double scale) {
+    const std::size_t rows = std::max(ga.curve_first + ga.curve_best.size(), ql.curve_first + ql.curve_best.size());
+    const auto cell = [](std::ostream& out, const Outcome& outcome, const std::vector<double>& curve, std::size_t i, double scale) {
         out << ",";
-        if (i < curve.size() && std::isfinite(curve[i])) out << curve[i] * scale;
+        if (i >= outcome.curve_first && i - outcome.curve_first < curve.size()) out << curve[i - outcome.curve_first] * scale;
     };
     motion::write_file_atomically(folder.file("error_per_iteration.csv"), [&](std::ostream& out) {
         out << "iteration,ga_error_best,ga_error_mean,ql_error_best,ql_error_mean,ga_sum_best,ga_sum_mean,ql_sum_best,"
@@ -157,8 +89,8 @@ void write_error_per_iteration(const outputs::ResultsFolder& folder, const std::
             out << i;
             for (double scale : {1.0, values}) {
                 for (const Outcome* outcome : {&ga, &ql}) {
-                    cell(out, outcome->curve_best, i, scale);
-                    cell(out, outcome->curve_mean, i, scale);
+                    cell(out, *outcome, outcome->curve_best, i, scale);
+                    cell(out, *outcome, outcome->curve_mean, i, scale);
                 }
             }
             out << "\n";
@@ -170,15 +102,19 @@ void write_error_per_iteration(const outputs::ResultsFolder& folder, const std::
     };
     const auto chart = [&](const std::string& what, double scale) {
         return report::line_chart_svg(what + " per iteration (" + source + ")", "iteration (GA: generation)", what,
-                                      {{"GA, mean of trials", "#1f77b4", scaled(ga.curve_mean, scale)},
-                                       {"GA, best trial", "#17becf", scaled(ga.curve_best, scale)},
-                                       {"QL, mean of characters", "#ff7f0e", scaled(ql.curve_mean, scale)},
-                                       {"QL, best character", "#d62728", scaled(ql.curve_best, scale)}});
+                                      {{"GA, mean of trials", "#1f77b4", scaled(ga.charted(ga.curve_mean), scale)},
+                                       {"GA, best trial", "#17becf", scaled(ga.charted(ga.curve_best), scale)},
+                                       {"QL, mean of characters", "#ff7f0e", scaled(ql.charted(ql.curve_mean), scale)},
+                                       {"QL, best character", "#d62728", scaled(ql.charted(ql.curve_best), scale)}});
     };
     write_text(folder.file("error_per_iteration.svg"),
                report::stacked_charts_svg({chart("mean |learned - original|", 1.0),
                                            chart("sum |learned - original| (the paper's)", values)}));
 }
+
+// |step| / normal, where a channel that never moves (normal 0, learned only after a warning) counts its step in
+// its own units: a ratio, never an infinity.
+double in_normal_steps(float step, float normal) { return std::abs(step) / (normal > 0 ? normal : 1.0f); }
 
 // The closing steps of a written clip before and after its loop was closed, in the channels' units and in
 // normal steps (the reference's largest |increment| of that channel).
@@ -186,7 +122,7 @@ Json closure_json(const motion::Reference& reference, const motion::Reference& l
                   const motion::LoopTarget& target) {
     const auto in_steps = [&](const std::vector<float>& steps) {
         std::vector<double> ratios;
-        for (std::size_t t = 0; t < steps.size(); ++t) ratios.push_back(std::abs(steps[t]) / target.normal_step[t]);
+        for (std::size_t t = 0; t < steps.size(); ++t) ratios.push_back(in_normal_steps(steps[t], target.normal_step[t]));
         return ratios;
     };
     const std::vector<float> before = motion::closing_steps(learned, target), after = motion::closing_steps(closed, target);
@@ -202,8 +138,14 @@ Json outcome_json(const Outcome& outcome) {
     return {{"runs", outcome.final_errors.size()},
             {"motion_error_best", outcome.best()},
             {"motion_error_mean", outcome.mean()},
+            {"motion_error", "of the clips as written against the reference as written (reference_cycle.bvh), loops "
+                             "closed alike; *_before_closure: before the closure, against the reference"},
+            {"motion_error_best_before_closure", outcome.open_best()},
             {"best_run", outcome.best_run},
             {"final_errors", outcome.final_errors},
+            {"final_errors_before_closure", outcome.open_errors},
+            {"iterations_unit", outcome.unit},
+            {"error_curve_first_iteration", outcome.curve_first},
             {"budget_error_terms_per_run", outcome.terms_per_run},
             {"budget", outcome.budget},
             {"error_curve_best", outcome.curve_best},
@@ -216,27 +158,11 @@ std::string worst_seam(const motion::Reference& motion, const motion::LoopTarget
     const std::vector<float> steps = motion::closing_steps(motion, target);
     std::size_t worst = 0;
     for (std::size_t t = 1; t < steps.size(); ++t)
-        if (std::abs(steps[t]) / target.normal_step[t] > std::abs(steps[worst]) / target.normal_step[worst]) worst = t;
+        if (in_normal_steps(steps[t], target.normal_step[t]) > in_normal_steps(steps[worst], target.normal_step[worst])) worst = t;
     std::ostringstream text;
-    text << std::fixed << std::setprecision(2) << std::abs(steps[worst]) / target.normal_step[worst] << " normal steps ("
-         << motion.channels[worst] << ")";
+    text << std::fixed << std::setprecision(2) << in_normal_steps(steps[worst], target.normal_step[worst]) << " normal steps ("
+         << printable(motion.channels[worst]) << ")";
     return text.str();
-}
-
-void print_table(const Outcome& ga, const Outcome& ql, std::uint32_t runs) {
-    std::cout << std::fixed << std::setprecision(3) << "\n"
-              << std::left << std::setw(30) << ("controller, " + std::to_string(runs) + " runs each") << std::right
-              << std::setw(11) << "iterations" << std::setw(9) << "best" << std::setw(9) << "mean" << std::setw(18)
-              << "error terms/run" << std::setw(10) << "seconds" << "\n";
-    for (const Outcome* outcome : {&ga, &ql}) {
-        std::cout << std::left << std::setw(30) << outcome->label << std::right << std::setw(11) << outcome->iterations
-                  << std::setw(9) << outcome->best() << std::setw(9) << outcome->mean() << std::setw(18)
-                  << std::setprecision(0) << outcome->terms_per_run << std::setprecision(3) << std::setw(10)
-                  << outcome->seconds << "\n";
-    }
-    std::cout << "best, mean: the motion error, mean |learned - original|, of the best run and over the runs\n"
-              << "error terms/run: the budget, |learned - original| terms computed per run (GA: " << ga.budget
-              << "; QL: " << ql.budget << ")\n";
 }
 
 }  // namespace
@@ -244,14 +170,25 @@ void print_table(const Outcome& ga, const Outcome& ql, std::uint32_t runs) {
 // popengine ga's flags, but the main job chains on the learned pose: the one that does not drift.
 std::vector<Flag> learn_ga_flags() {
     std::vector<Flag> flags = ga_config_flags();
-    for (Flag& flag : flags)
+    for (Flag& flag : flags) {
         if (flag.name == "chaining") flag.default_value = "learned";
+        // AC sums file units and degrees, so no one value means "fits" on every rig: learn runs to MI, whose clips
+        // keep their stance feet planted; the paper's 1.5 stays where its experiments are reproduced (bench/).
+        if (flag.name == "ac") {
+            flag.default_value = "0";
+            flag.help = "acceptable cost AC: a population stops below it (learn: 0, every population runs MI "
+                        "generations; the paper's 1.5 is in mixed units)";
+        }
+    }
     return flags;
 }
 
+std::vector<Flag> learn_command_flags() {
+    return join_flags(learn_flags(), learn_ga_flags(), reference_flags(), backend_flags());
+}
+
 int run_learn(int argc, char** argv) {
-    Flags flags("learn", "The main job: learn a walk with the GA and with QL, write a results folder.",
-                join_flags(learn_flags(), learn_ga_flags(), reference_flags(), backend_flags()));
+    Flags flags("learn", "The main job: learn a walk with the GA and with QL, write a results folder.", learn_command_flags());
     flags.parse(argc, argv, 2);
     if (flags.help_requested()) {
         std::cout << flags.help();
@@ -299,12 +236,13 @@ int run_learn(int argc, char** argv) {
     const ql::Result ql_result = ql::run(*backend, reference, ql_config, [&](std::uint32_t done) {
         bar.show("QL iteration", done, ql_config.iterations, ql_learners);
     });
-    const Outcome ga = ga_outcome(ga_config, ga_result, reference);
-    const Outcome ql = ql_outcome(ql_config, ql_result);
-
     // The best run of each controller, its loop closed (motion/loop.hpp says how and why), is what is written.
     const motion::LoopTarget loop = motion::loop_target(
         reference, loaded.clip.joints.empty() ? std::vector<float>{} : motion::cycle_end_pose(loaded.clip, loaded.spec));
+    const Closed closed{loop, motion::close_loop(reference, loop)};
+    const Outcome ga = ga_outcome(ga_config, ga_result, reference, closed);
+    const Outcome ql = ql_outcome(ql_config, ql_result, reference, closed);
+    const EqualBudget equal = equal_budget(ga_config, reference, ga, ql);
     const motion::Reference& ga_learned = ga_result.trials[ga.best_run].learned;
     const motion::Reference ql_learned = ql_result.motion(reference, ql.best_run);
     const motion::Reference ga_motion = motion::close_loop(ga_learned, loop);
@@ -327,21 +265,34 @@ int run_learn(int argc, char** argv) {
     std::vector<std::string> written = {"reference.csv", "ga_learned.csv", "ql_learned.csv", "reference_vs_learned.csv",
                                         "error_per_iteration.csv", "error_per_iteration.svg"};
     if (!loaded.clip.joints.empty()) {
-        const motion::Clip reference_clip = motion::apply_learned(loaded.clip, loaded.spec, reference);
-        const motion::Clip ga_clip = motion::apply_learned(loaded.clip, loaded.spec, ga_motion);
-        const motion::Clip ql_clip = motion::apply_learned(loaded.clip, loaded.spec, ql_motion);
+        // The BVHs play at the source's frame rate; the filmstrip shows the learned frames themselves.
+        const motion::Reference& reference_motion = closed.reference;
+        const auto at_source_rate = [&](const motion::Reference& motion) {
+            return motion::apply_learned_at_source_rate(loaded.clip, loaded.spec, motion, loop.displacement);
+        };
+        const motion::Clip reference_clip = at_source_rate(reference_motion);
+        const motion::Clip ga_clip = at_source_rate(ga_motion);
+        const motion::Clip ql_clip = at_source_rate(ql_motion);
         motion::write_bvh_file(folder.file("reference_cycle.bvh"), reference_clip);
         motion::write_bvh_file(folder.file("ga_learned.bvh"), ga_clip);
         motion::write_bvh_file(folder.file("ql_learned.bvh"), ql_clip);
+        const motion::Clip reference_frames = motion::apply_learned(loaded.clip, loaded.spec, reference_motion);
+        const motion::Clip ga_frames = motion::apply_learned(loaded.clip, loaded.spec, ga_motion);
+        const motion::Clip ql_frames = motion::apply_learned(loaded.clip, loaded.spec, ql_motion);
         std::vector<std::uint32_t> frames;
         for (std::uint32_t f = 0; f < reference.frames; f += std::max(1u, reference.frames / 6)) frames.push_back(f);
-        const std::vector<report::FilmstripRow> clips = {
-            {"reference", "#444444", &reference_clip}, {"GA", "#1f77b4", &ga_clip}, {"QL", "#ff7f0e", &ql_clip}};
-        const report::View view = loaded.gait ? report::View{loaded.gait->up, loaded.gait->forward} : report::View{};
+        const report::View view = loaded.gait ? report::View{loaded.gait->up, loaded.gait->forward, loaded.gait->legs.pelvis}
+                                              : report::View{};
         write_text(folder.file("filmstrip.svg"),
-                   report::filmstrip_svg("Reference and learned walks over the cycle", clips, frames, view));
+                   report::filmstrip_svg("Reference and learned walks over the cycle",
+                                         {{"reference", "#444444", &reference_frames}, {"GA", "#1f77b4", &ga_frames},
+                                          {"QL", "#ff7f0e", &ql_frames}},
+                                         frames, view));
         write_text(folder.file("preview.svg"),
-                   report::animated_svg("Reference and learned walks, looping (open in a browser)", clips, view));
+                   report::animated_svg("Reference and learned walks, looping (open in a browser)",
+                                        {{"reference", "#444444", &reference_clip}, {"GA", "#1f77b4", &ga_clip},
+                                         {"QL", "#ff7f0e", &ql_clip}},
+                                        view));
         written.insert(written.end(),
                        {"reference_cycle.bvh", "ga_learned.bvh", "ql_learned.bvh", "filmstrip.svg", "preview.svg"});
     }
@@ -373,11 +324,19 @@ int run_learn(int argc, char** argv) {
     });
     summary["ql"] = outcome_json(ql);
     summary["ql"].update({{"iterations", ql_config.iterations}, {"steps", ql_config.steps}, {"q_updates", ql_result.q_updates}});
+    summary["equal_budget"] = {{"error_terms_per_run", equal.budget},
+                               {"ga_initial_error_terms_per_run", equal.initial_terms},
+                               {"ga_generation", equal.generation ? Json(*equal.generation) : Json("none")}};
+    if (equal.generation)
+        summary["equal_budget"].update({{"ga_error_best_before_closure", ga.curve_best[*equal.generation]},
+                                        {"ga_error_mean_before_closure", ga.curve_mean[*equal.generation]}});
     summary["loop_closure"] = {
         {"method", "final correction: each channel's closing step (frame 0 + carried displacement - frame F-1) made "
                    "the recorded one (sample F - frame F-1) by shifting frame f by residual x (f / (F-1) - 1/2), which "
                    "averages zero over the frames"},
         {"end_pose", loaded.clip.joints.empty() ? "continued from the reference's last step" : "sample F of the clip"},
+        {"written", "the learned clips and reference_cycle.bvh, closed alike; reference.csv is the reference learned"},
+        {"reference_moved", mean_abs_difference(closed.reference, reference)},
         {"carried", loop.carried},
         {"displacement", exact_floats(loop.displacement)},
         {"recorded_step", exact_floats(loop.recorded_step)},
@@ -390,13 +349,13 @@ int run_learn(int argc, char** argv) {
     written.push_back("summary.json");
     folder.commit();
 
-    print_table(ga, ql, runs);
+    print_table(ga, ql, equal, runs);
     std::cout << "loop closed on the written best runs: GA's seam was " << worst_seam(ga_learned, loop) << ", QL's "
               << worst_seam(ql_learned, loop) << "; now each steps as the recorded walk does into its next cycle\n"
               << "backend: " << backend->name() << " (" << backend->device_description() << ")\n"
               << "motion error: mean |learned - original| over " << reference.frames << " frames x " << reference.transforms()
-              << " channels (" << reference.channels.front() << " ... in the file's units and degrees)\n"
-              << "wrote " << flags.text("out") << "/: ";
+              << " channels (" << printable(reference.channels.front()) << " ... in the file's units and degrees)\n"
+              << (folder.discards() ? "discarded (--out is a device): " : "wrote " + flags.text("out") + "/: ");
     for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? ", " : "") << written[i];
     std::cout << "\n";
     return 0;

@@ -85,6 +85,14 @@ Leg find_leg(const Clip& clip, Side side) {
     return leg;
 }
 
+// The closest joint both chains hang from (the ROOT at worst).
+int common_ancestor(const Clip& clip, int a, int b) {
+    for (int above_a = clip.joints[a].parent; above_a >= 0; above_a = clip.joints[above_a].parent)
+        for (int above_b = clip.joints[b].parent; above_b >= 0; above_b = clip.joints[above_b].parent)
+            if (above_a == above_b) return above_a;
+    return 0;
+}
+
 std::vector<std::uint32_t> first_columns(const Clip& clip) {
     std::vector<std::uint32_t> first(clip.joints.size());
     std::uint32_t column = 0;
@@ -106,28 +114,54 @@ int dominant_axis(const glm::vec3& v) {
     return a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
 }
 
-// Up is the file axis the thigh-to-ankle offsets point against.
-glm::vec3 up_axis(const Clip& clip, const Leg& leg) {
-    const glm::vec3 down = clip.joints[leg.lower].offset + clip.joints[leg.foot].offset;
-    const int axis = dominant_axis(down);
-    return axis_vector(axis) * (down[axis] < 0 ? 1.0f : -1.0f);
-}
-
 float leg_length(const Clip& clip, const Leg& leg) {
     return glm::length(clip.joints[leg.lower].offset) + glm::length(clip.joints[leg.foot].offset);
 }
 
 glm::vec3 horizontal(const glm::vec3& v, const glm::vec3& up) { return v - glm::dot(v, up) * up; }
 
-// The pelvis's travel from the first to the last motion row; for a walk in place, the facing (left to right
-// hip, turned about up).
-glm::vec3 forward_axis(const Clip& clip, const Legs& legs, const glm::vec3& up, std::uint32_t first_row) {
-    const std::vector<glm::vec3> first = joint_positions(clip, first_row);
-    const std::vector<glm::vec3> last = joint_positions(clip, clip.frame_count - 1);
-    const glm::vec3 travel = horizontal(last[legs.pelvis] - first[legs.pelvis], up);
-    if (glm::length(travel) > 0.5f * leg_length(clip, legs.left)) return glm::normalize(travel);
-    const glm::vec3 facing = glm::cross(first[legs.left.upper] - first[legs.right.upper], up);
-    return glm::length(facing) > 0 ? glm::normalize(horizontal(facing, up)) : glm::vec3(0, 0, 1);
+using Poses = std::vector<std::vector<glm::vec3>>;   // joint_positions of every row
+
+std::string vector_text(const glm::vec3& v) {
+    static const char* const names[] = {"X", "Y", "Z"};
+    const int axis = dominant_axis(v);
+    return std::string(v[axis] < 0 ? "-" : "+") + names[axis];
+}
+
+std::string number_text(double value) {
+    std::string text;
+    append_number(text, std::round(value * 100) / 100);
+    return text;
+}
+
+// Up is the file axis along which the pelvis sits above the midpoint of the feet, on average over the motion.
+glm::vec3 up_from_motion(const Poses& poses, const Legs& legs, std::uint32_t first_row, std::string& method) {
+    glm::vec3 above(0.0f);
+    for (std::size_t r = first_row; r < poses.size(); ++r)
+        above += poses[r][legs.pelvis] - 0.5f * (poses[r][legs.left.foot] + poses[r][legs.right.foot]);
+    above /= float(poses.size() - first_row);
+    const int axis = dominant_axis(above);
+    const glm::vec3 up = axis_vector(axis) * (above[axis] < 0 ? -1.0f : 1.0f);
+    method = "from the motion: the pelvis sits " + number_text(std::abs(above[axis])) + " units above the feet along " +
+             vector_text(up) + " on average over the motion rows";
+    return up;
+}
+
+// The pelvis's travel from the first to the last motion row; for a walk in place, its facing (left to right
+// thigh, turned about up), averaged over the motion.
+glm::vec3 forward_from_motion(const Poses& poses, const Clip& clip, const Legs& legs, const glm::vec3& up,
+                              std::uint32_t first_row, std::string& method) {
+    const glm::vec3 travel = horizontal(poses.back()[legs.pelvis] - poses[first_row][legs.pelvis], up);
+    if (glm::length(travel) > 0.5f * leg_length(clip, legs.left)) {
+        method = "from the motion: the pelvis travels " + number_text(glm::length(travel)) + " units horizontally";
+        return glm::normalize(travel);
+    }
+    glm::vec3 facing(0.0f);
+    for (std::size_t r = first_row; r < poses.size(); ++r)
+        facing += glm::cross(poses[r][legs.left.upper] - poses[r][legs.right.upper], up);
+    facing = horizontal(facing, up);
+    method = "from the motion: a walk in place (the pelvis travels less than half a leg), its facing";
+    return glm::length(facing) > 0 ? glm::normalize(facing) : glm::vec3(0, 0, 1);
 }
 
 // The largest move of any joint, relative to the pelvis, from row r to row r + 1.
@@ -167,11 +201,12 @@ std::vector<std::uint32_t> peaks(const std::vector<double>& signal, std::uint32_
     return found;
 }
 
-std::optional<Cycle> first_cycle(const HeelStrikes& strikes, std::uint32_t first_row, std::uint32_t frames) {
-    for (const auto& [foot, rows] : {std::pair{"left", &strikes.left}, std::pair{"right", &strikes.right}})
+std::optional<Cycle> first_regular_cycle(const GaitAnalysis& gait, std::uint32_t frames) {
+    for (const auto& [foot, rows] : {std::pair{"left", &gait.strikes.left}, std::pair{"right", &gait.strikes.right}})
         for (std::size_t i = 0; i + 1 < rows->size(); ++i) {
             const double start = (*rows)[i], end = (*rows)[i + 1];
-            if (start - (end - start) / frames >= first_row) return Cycle{(*rows)[i], (*rows)[i + 1], foot};
+            if (gait.regular(end - start) && start - (end - start) / frames >= gait.first_motion_row)
+                return Cycle{(*rows)[i], (*rows)[i + 1], foot};
         }
     return std::nullopt;
 }
@@ -180,14 +215,61 @@ std::string qualified(const Clip& clip, int joint, Channel channel) {
     return clip.joints[joint].name + "." + std::string(channel_name(channel));
 }
 
-// The root's position channel along `axis`; the pelvis translations popengine learns.
-std::string pelvis_channel(const Clip& clip, int axis, const char* what) {
-    const Channel wanted = Channel(int(Channel::Xposition) + axis);
-    const Joint& root = clip.joints[0];
-    if (std::find(root.channels.begin(), root.channels.end(), wanted) == root.channels.end())
-        throw InputError("the ROOT " + root.name + " has no " + std::string(channel_name(wanted)) + " channel for the " +
-                         what + " (give --channels)");
-    return qualified(clip, 0, wanted);
+// About 50 rows spread over the cycle (or the motion): enough to see each channel's swing.
+std::vector<std::uint32_t> probe_rows(std::uint32_t first, std::uint32_t last) {
+    std::vector<std::uint32_t> rows;
+    const std::uint32_t step = std::max(1u, (last - first) / 50);
+    for (std::uint32_t row = first; row <= last; row += step) rows.push_back(row);
+    return rows;
+}
+
+// The position channel, of the pelvis or an ancestor, that moves the pelvis most along `axis` over the motion:
+// its range times the pelvis's move along `axis` per unit of it. A constant channel (range 0) is taken only
+// where none moves, with a warning.
+std::string pelvis_channel(const Clip& clip, GaitAnalysis& gait, const glm::vec3& axis, const std::string& taken,
+                           const char* what) {
+    Clip probe = clip;   // one channel at a time moved by a unit
+    const std::uint32_t width = clip.channel_count();
+    const std::vector<std::uint32_t> first = first_columns(clip);
+    const std::vector<std::uint32_t> rows = probe_rows(gait.first_motion_row, clip.frame_count - 1);
+    std::string best, best_constant;
+    double best_score = 0, best_reach = 0.5;   // reach: the pelvis's move along `axis` per unit of the channel
+    for (int joint = gait.legs.pelvis; joint >= 0; joint = clip.joints[joint].parent) {
+        for (std::size_t c = 0; c < clip.joints[joint].channels.size(); ++c) {
+            const Channel channel = clip.joints[joint].channels[c];
+            const std::string name = qualified(clip, joint, channel);
+            if (channel >= Channel::Xrotation || name == taken) continue;
+            const std::uint32_t column = first[joint] + std::uint32_t(c);
+            double reach = 0;
+            float low = clip.value(gait.first_motion_row, column), high = low;
+            for (std::uint32_t row = gait.first_motion_row; row < clip.frame_count; ++row) {
+                low = std::min(low, clip.value(row, column));
+                high = std::max(high, clip.value(row, column));
+            }
+            for (std::uint32_t row : rows) {
+                float& value = probe.motion[std::size_t(row) * width + column];
+                const glm::vec3 before = joint_positions(probe, row)[gait.legs.pelvis];
+                value += 1.0f;
+                reach += std::abs(glm::dot(joint_positions(probe, row)[gait.legs.pelvis] - before, axis)) / rows.size();
+                value -= 1.0f;
+            }
+            if (reach > 0.5 && reach * (high - low) > best_score) {
+                best_score = reach * (high - low);
+                best = name;
+            } else if (reach > best_reach) {
+                best_reach = reach;
+                best_constant = name;
+            }
+        }
+    }
+    if (!best.empty()) return best;
+    if (best_constant.empty())
+        throw InputError("no position channel of the pelvis " + clip.joints[gait.legs.pelvis].name +
+                         " or its ancestors moves it along " + vector_text(axis) + " for the " + what +
+                         " (give --channels)");
+    gait.warnings.push_back(best_constant + ", the pelvis " + what + ", is constant over the motion: nothing to "
+                            "learn (no position channel moves the pelvis along " + vector_text(axis) + ")");
+    return best_constant;
 }
 
 // The rotation channel of `joint` that carries the sagittal swing: the one whose motion over `rows` moves the
@@ -227,14 +309,6 @@ Flexion flexion_channel(const Clip& clip, int joint, int child, const glm::vec3&
     return best;
 }
 
-// About 50 rows spread over the cycle (or the motion): enough to see each channel's swing.
-std::vector<std::uint32_t> probe_rows(std::uint32_t first, std::uint32_t last) {
-    std::vector<std::uint32_t> rows;
-    const std::uint32_t step = std::max(1u, (last - first) / 50);
-    for (std::uint32_t row = first; row <= last; row += step) rows.push_back(row);
-    return rows;
-}
-
 // Hip and knee flexion, left and right, with a warning for a channel that hardly moves.
 void choose_flexion(const Clip& clip, GaitAnalysis& gait) {
     const std::uint32_t first = gait.cycle ? gait.cycle->start_row : gait.first_motion_row;
@@ -265,26 +339,32 @@ void choose_flexion(const Clip& clip, GaitAnalysis& gait) {
 
 }  // namespace
 
-GaitAnalysis analyse_gait(const Clip& clip, std::uint32_t frames) {
+GaitAnalysis analyse_gait(const Clip& clip, std::uint32_t frames, std::optional<glm::vec3> up) {
     if (clip.frame_count < 2) throw InputError("the clip has " + std::to_string(clip.frame_count) + " rows: no motion to analyse");
     GaitAnalysis gait;
     gait.legs = find_legs(clip);
-    std::vector<std::vector<glm::vec3>> positions;
+    Poses positions;
     for (std::uint32_t row = 0; row < clip.frame_count; ++row) positions.push_back(joint_positions(clip, row));
     gait.t_pose_row_0 = row_0_is_a_t_pose(positions, clip, gait.legs);
     gait.first_motion_row = gait.t_pose_row_0 ? 1 : 0;
-    gait.up = up_axis(clip, gait.legs.left);
-    gait.forward = forward_axis(clip, gait.legs, gait.up, gait.first_motion_row);
+    if (up) {
+        gait.up = *up;
+        gait.up_method = "given (--up)";
+    } else {
+        gait.up = up_from_motion(positions, gait.legs, gait.first_motion_row, gait.up_method);
+    }
+    gait.forward = forward_from_motion(positions, clip, gait.legs, gait.up, gait.first_motion_row, gait.forward_method);
+    gait.lateral = glm::cross(gait.forward, gait.up);
     const auto window = std::uint32_t(std::max(2.0, std::round(0.3 / clip.frame_time)));
     for (const auto& [leg, strikes] : {std::pair{&gait.legs.left, &gait.strikes.left}, std::pair{&gait.legs.right, &gait.strikes.right}}) {
         std::vector<double> ahead;
         for (const std::vector<glm::vec3>& p : positions) ahead.push_back(glm::dot(p[leg->foot] - p[gait.legs.pelvis], gait.forward));
         *strikes = peaks(ahead, gait.first_motion_row, window);
     }
-    gait.cycle = first_cycle(gait.strikes, gait.first_motion_row, frames);
-    if (!gait.cycle) gait.warnings.push_back("no full gait cycle found (fewer than two heel strikes of one foot)");
-    gait.channels = {pelvis_channel(clip, dominant_axis(gait.forward), "forward translation"),
-                     pelvis_channel(clip, dominant_axis(gait.up), "vertical translation")};
+    gait.median_stride = median_stride_rows(gait.strikes);
+    gait.cycle = first_regular_cycle(gait, frames);
+    const std::string forward_channel = pelvis_channel(clip, gait, gait.forward, "", "forward translation");
+    gait.channels = {forward_channel, pelvis_channel(clip, gait, gait.up, forward_channel, "vertical translation")};
     choose_flexion(clip, gait);
     return gait;
 }
@@ -293,7 +373,10 @@ Legs find_legs(const Clip& clip) {
     Legs legs;
     legs.left = find_leg(clip, Side::left);
     legs.right = find_leg(clip, Side::right);
-    if (legs.left.upper >= 0 && legs.right.upper >= 0) return legs;
+    if (legs.left.upper >= 0 && legs.right.upper >= 0) {
+        legs.pelvis = common_ancestor(clip, legs.left.upper, legs.right.upper);
+        return legs;
+    }
     std::string joints;
     for (const Joint& joint : clip.joints)
         if (!joint.end_site) joints += " " + joint.name;
@@ -320,6 +403,25 @@ void unwrap_degrees(std::vector<float>& values) {
         shift -= 360.0 * std::round(step / 360.0);
         values[i] = float(values[i] + shift);
     }
+}
+
+glm::vec3 parse_axis(const std::string& text, const std::string& flag) {
+    const std::string lower = lowercase(text);
+    const bool negative = starts_with(lower, "-");
+    const std::size_t at = negative || starts_with(lower, "+") ? 1 : 0;
+    if (lower.size() != at + 1 || lower[at] < 'x' || lower[at] > 'z')
+        throw InputError(flag + " " + text + ": expected a file axis, one of +x -x +y -y +z -z");
+    return axis_vector(lower[at] - 'x') * (negative ? -1.0f : 1.0f);
+}
+
+std::optional<float> constant_value(const Clip& clip, const std::string& channel, std::uint32_t first_row) {
+    const std::size_t dot = channel.rfind('.');
+    const int column = dot == std::string::npos ? -1 : clip.channel_index(channel.substr(0, dot), channel.substr(dot + 1));
+    if (column < 0) throw InputError("the clip has no channel " + channel);
+    if (first_row >= clip.frame_count) return std::nullopt;
+    for (std::uint32_t row = first_row + 1; row < clip.frame_count; ++row)
+        if (clip.value(row, std::uint32_t(column)) != clip.value(first_row, std::uint32_t(column))) return std::nullopt;
+    return clip.value(first_row, std::uint32_t(column));
 }
 
 }  // namespace pe::motion

@@ -16,9 +16,9 @@ std::vector<glm::vec3> joint_positions(const Clip& clip, std::uint32_t row) {
         for (Channel channel : joint.channels) {
             const float value = clip.value(row, column++);
             switch (channel) {
-                case Channel::Xposition: translation.x += value; break;
-                case Channel::Yposition: translation.y += value; break;
-                case Channel::Zposition: translation.z += value; break;
+                case Channel::Xposition: translation.x = value; break;
+                case Channel::Yposition: translation.y = value; break;
+                case Channel::Zposition: translation.z = value; break;
                 case Channel::Xrotation: rotation = glm::rotate(rotation, glm::radians(value), {1, 0, 0}); break;
                 case Channel::Yrotation: rotation = glm::rotate(rotation, glm::radians(value), {0, 1, 0}); break;
                 case Channel::Zrotation: rotation = glm::rotate(rotation, glm::radians(value), {0, 0, 1}); break;

@@ -8,8 +8,10 @@
 
 namespace pe::motion {
 
-// World positions of clip.joints in frame `row`: each joint's local transform is its offset plus any position
-// channels, then its rotation channels applied in file order (the BVH convention, angles in degrees).
+// World positions of clip.joints in frame `row`: each joint's local translation is its offset with each position
+// channel replacing its axis (a position channel holds the joint's place in its parent's frame, as Blender and
+// MotionBuilder read it: a Bandai-Namco rig repeats every OFFSET there, so adding them would double every bone),
+// then its rotation channels applied in file order (the BVH convention, angles in degrees).
 std::vector<glm::vec3> joint_positions(const Clip& clip, std::uint32_t row);
 
 }  // namespace pe::motion

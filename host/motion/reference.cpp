@@ -219,6 +219,36 @@ Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Refere
     return clip;
 }
 
+Clip apply_learned_at_source_rate(const Clip& original, const ReferenceSpec& spec, const Reference& learned,
+                                  const std::vector<float>& displacement) {
+    Clip clip = apply_learned(original, spec, learned);   // checks the cycle and the learned frames
+    if (displacement.size() != learned.transforms())
+        throw InputError("the learned motion has " + std::to_string(learned.transforms()) + " channels and " +
+                         std::to_string(displacement.size()) + " loop displacements");
+    const double length = spec.cycle_end_row - spec.cycle_start_row;
+    const auto rows = std::uint32_t(std::max(1.0, std::round(length)));
+    const std::uint32_t row_width = original.channel_count();
+    clip.frame_time = std::round(original.frame_time * length / rows * 1e9) / 1e9;
+    clip.frame_count = rows;
+    clip.motion.assign(std::size_t(rows) * row_width, 0.0f);
+    for (std::uint32_t column = 0; column < row_width; ++column) {
+        const std::vector<float> values = column_values(original, spec, column);
+        for (std::uint32_t k = 0; k < rows; ++k)
+            clip.motion[std::size_t(k) * row_width + column] = sample(values, spec.cycle_start_row + k * length / rows);
+    }
+    const std::vector<std::uint32_t> learned_columns = columns_of(original, learned.channels);
+    for (std::uint32_t k = 0; k < rows; ++k) {
+        const double at = double(k) * spec.frames / rows;   // in learned frames
+        const auto below = std::uint32_t(at);
+        for (std::uint32_t t = 0; t < learned.transforms(); ++t) {
+            const double from = learned.value(below, t);
+            const double to = below + 1 < spec.frames ? learned.value(below + 1, t) : learned.value(0, t) + displacement[t];
+            clip.motion[std::size_t(k) * row_width + learned_columns[t]] = float(from + (to - from) * (at - below));
+        }
+    }
+    return clip;
+}
+
 Reference read_reference_csv(std::istream& in, const TextLimits& limits) {
     Reference reference;
     TextLines lines(in, limits);

@@ -69,6 +69,13 @@ void unwrap_rotations(Reference& reference);
 // BVH viewer.
 Clip apply_learned(const Clip& original, const ReferenceSpec& spec, const Reference& learned);
 
+// The learned cycle on the original skeleton at the source's frame rate, so a viewer plays it at the true speed:
+// round(end - start) rows (the source's frame time, stretched to fit a fractional cycle), every channel resampled
+// from the original as above, the learned channels interpolated between the learned frames, the last frame's
+// towards frame 0 + `displacement` (per learned channel: where a looped playback goes next, motion/loop.hpp).
+Clip apply_learned_at_source_rate(const Clip& original, const ReferenceSpec& spec, const Reference& learned,
+                                  const std::vector<float>& displacement);
+
 // The CSV reference format, comma-separated, one line each:
 //   line 1      the T channel names, e.g. Hips.Zposition,Hips.Yposition,LeftUpLeg.Xrotation
 //   line 2      the start pose: T numbers

@@ -35,12 +35,20 @@ double tick_step(double span, int count) {
     return 10.0 * power;
 }
 
-// A pose seen from the side: (forward, up) of every joint, forward measured from the hips so that the gait,
-// not the distance walked, is what the picture shows.
+// A pose seen from the side: (forward, up) of every joint, forward measured from the pelvis so that the gait,
+// not the distance walked, is what the picture shows. Joints above the pelvis (a static ROOT the walk's pelvis
+// hangs from) sit at the pelvis, so no bone reaches back to where the walk began.
 std::vector<glm::vec2> side_view(const motion::Clip& clip, std::uint32_t frame, const View& view) {
     const std::vector<glm::vec3> joints = motion::joint_positions(clip, frame);
+    const auto pelvis = std::size_t(view.pelvis);
+    std::vector<bool> body(joints.size(), false);
     std::vector<glm::vec2> points;
-    for (const glm::vec3& joint : joints) points.emplace_back(glm::dot(joint - joints[0], view.forward), glm::dot(joint, view.up));
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+        const int parent = clip.joints[j].parent;
+        body[j] = j == pelvis || (parent >= 0 && body[std::size_t(parent)]);
+        const glm::vec3& at = body[j] ? joints[j] : joints[pelvis];
+        points.emplace_back(glm::dot(at - joints[pelvis], view.forward), glm::dot(at, view.up));
+    }
     return points;
 }
 
@@ -167,11 +175,17 @@ std::string filmstrip_svg(const std::string& title, const std::vector<FilmstripR
     return svg.str();
 }
 
+namespace {
+
+std::uint32_t preview_step(const motion::Clip& clip) { return (clip.frame_count + kPreviewFrames - 1) / kPreviewFrames; }
+
+}  // namespace
+
 std::string animated_svg(const std::string& title, const std::vector<FilmstripRow>& clips, const View& view) {
     Extent extent;
     std::vector<std::vector<std::vector<glm::vec2>>> poses(clips.size());
     for (std::size_t c = 0; c < clips.size(); ++c)
-        for (std::uint32_t frame = 0; frame < clips[c].clip->frame_count; ++frame) {
+        for (std::uint32_t frame = 0; frame < clips[c].clip->frame_count; frame += preview_step(*clips[c].clip)) {
             poses[c].push_back(side_view(*clips[c].clip, frame, view));
             extent.add(poses[c].back());
         }
@@ -188,12 +202,12 @@ std::string animated_svg(const std::string& title, const std::vector<FilmstripRo
         const double cx = cell * (double(c) + 0.5);
         const std::size_t frames = poses[c].size();
         svg << "<text x=\"" << cx << "\" y=\"" << height - 8 << "\" text-anchor=\"middle\">" << escape(clips[c].label) << "</text>\n";
-        // Frame k is visible from k/F to (k+1)/F of a loop lasting F frame times.
+        // Shown frame k is visible from k/n to (k+1)/n of a loop lasting the clip's frames' time.
         for (std::size_t k = 0; k < frames; ++k) {
             const double from = double(k) / double(frames), to = double(k + 1) / double(frames);
             svg << "<g stroke=\"" << clips[c].color << "\" stroke-width=\"2.5\" stroke-linecap=\"round\" visibility=\""
                 << (k == 0 ? "visible" : "hidden") << "\"><animate attributeName=\"visibility\" calcMode=\"discrete\" "
-                << "repeatCount=\"indefinite\" dur=\"" << std::setprecision(4) << double(frames) * clip.frame_time << "s\" "
+                << "repeatCount=\"indefinite\" dur=\"" << std::setprecision(4) << double(clip.frame_count) * clip.frame_time << "s\" "
                 << (k == 0 ? "values=\"visible;hidden\" keyTimes=\"0;" + std::to_string(to) + "\""
                            : "values=\"hidden;visible;hidden\" keyTimes=\"0;" + std::to_string(from) + ";" + std::to_string(to) + "\"")
                 << std::setprecision(2) << "/>";

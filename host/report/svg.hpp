@@ -28,10 +28,12 @@ struct FilmstripRow {
     const motion::Clip* clip;   // every row's clip has the same skeleton and frame count
 };
 
-// The side view: the file's up and walking direction (unit vectors; a CMU file's are +Y and +Z).
+// The side view: the file's up and walking direction (unit vectors found from the motion, motion/gait.hpp; a CMU
+// file's are +Y and +Z), and the pelvis joint each pose is centred on.
 struct View {
     glm::vec3 up{0, 1, 0};
     glm::vec3 forward{0, 0, 1};
+    int pelvis = 0;
 };
 
 // One column per frame in `frames`, one row per clip, seen from the side (forward to the right, up), each
@@ -40,7 +42,8 @@ std::string filmstrip_svg(const std::string& title, const std::vector<FilmstripR
                           const std::vector<std::uint32_t>& frames, const View& view = {});
 
 // The clips side by side, seen as in the filmstrip, each playing all its frames in a loop at its frame time
-// (SMIL animation: any browser plays it, no script).
+// (SMIL animation: any browser plays it, no script); a long clip shows every k-th frame, at most kPreviewFrames.
+inline constexpr std::uint32_t kPreviewFrames = 60;
 std::string animated_svg(const std::string& title, const std::vector<FilmstripRow>& clips, const View& view = {});
 
 }  // namespace pe::report

@@ -16,13 +16,14 @@ def test_learn_writes_the_results_folder(tmp_path):
         assert (out / name).is_file(), name
     assert (out / ".popengine-results").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]   # no temporaries left beside it
-    # Its GA half is popengine ga with the same flags, its runs the trials, and the main job's chaining (learned).
+    # Its GA half is popengine ga with the same flags, its runs the trials, and the main job's chaining (learned)
+    # and AC (0); learn's errors before the loop closure are ga's.
     ga = popengine.ga(**{k: v for k, v in FLAGS.items() if k not in ("runs", "ql_iterations", "ql_steps")}, trials=3,
-                      chaining="learned")
+                      chaining="learned", ac=0)
     assert summary["ga"]["chaining"] == "learned"
-    np.testing.assert_array_equal(np.float32(summary["ga"]["final_errors"]), ga["motion_error"])
+    np.testing.assert_array_equal(np.float32(summary["ga"]["final_errors_before_closure"]), ga["motion_error"])
     best = summary["ga"]["best_run"]
-    assert best == int(np.argmin(ga["motion_error"]))
+    assert best == int(np.argmin(summary["ga"]["final_errors"]))
     assert np.float32(summary["ga"]["best_run_cost"]) == ga["cost"][best]
     np.testing.assert_array_equal(np.float32(summary["ga"]["best_run_motion_error_curve"]), ga["motion_error_curve"][best])
     assert summary["ql"]["iterations"] == 2 and summary["ql"]["runs"] == 3
@@ -44,4 +45,15 @@ def test_learn_never_replaces_a_folder_of_the_users(tmp_path):
 def test_learn_names_a_bad_flag(tmp_path):
     with pytest.raises(ValueError, match="--ql-steps must be in"):
         popengine.learn(out=tmp_path / "results", **dict(FLAGS, ql_steps=0))
+    assert not (tmp_path / "results").exists()
+
+
+# Issue 27: the docstring listed ql_characters, which learn refuses (runs sets the QL characters).
+def test_the_docstring_lists_only_keywords_learn_takes(tmp_path):
+    assert "ql_characters" not in popengine.learn.__doc__
+    assert "runs" in popengine.learn.__doc__
+    with pytest.raises(ValueError, match="unknown flag --ql-characters"):
+        popengine.learn(out=tmp_path / "results", ql_characters=3, **FLAGS)
+    with pytest.raises(ValueError, match="out holds a NUL character"):
+        popengine.learn(out="results\x00elsewhere", **FLAGS)
     assert not (tmp_path / "results").exists()
