@@ -101,8 +101,8 @@ file(GLOB POPENGINE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*
 add_executable(popengine ${POPENGINE_CLI_SOURCES})
 target_link_libraries(popengine PRIVATE popengine_lib)
 
-# Islands across machines (host/mpi, README "Islands across machines (MPI)"): optional. Without MPI, or with
-# -DPOPENGINE_MPI=OFF, nothing here is built and the single-process build is unchanged.
+# Islands across machines (host/mpi, docs/design.md "Islands across machines (MPI)"): optional. Without MPI, or
+# with -DPOPENGINE_MPI=OFF, nothing here is built and the single-process build is unchanged.
 # scripts/install-deps.sh mpi (which scripts/build.sh runs) installs OpenMPI from Debian's packages.
 option(POPENGINE_MPI "Build the MPI island exchange" ON)
 if(POPENGINE_MPI)

@@ -15,4 +15,10 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+// A device failed: no Vulkan loader, no device, a lost device. The CLI exits with code 4.
+class DeviceError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 }  // namespace pe

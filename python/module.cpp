@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -17,14 +18,14 @@
 #include "cli/ga_output.hpp"
 #include "errors.hpp"
 #include "ga/ga.hpp"
-#include "vulkan/context.hpp"
+#include "device_diagnostics.hpp"
 
 namespace py = pybind11;
 
 namespace {
 
 // A keyword's value as the command line spells it. None means "the default", and is left out.
-std::string flag_value(const std::string& keyword, py::handle value) {
+std::string flag_text(const std::string& keyword, py::handle value) {
     if (py::isinstance<py::str>(value)) return value.cast<std::string>();
     if (py::isinstance<py::bool_>(value)) throw py::type_error("popengine: " + keyword + " takes a number or text, not a bool");
     if (py::hasattr(value, "__index__")) return py::str(py::int_(py::reinterpret_borrow<py::object>(value)));
@@ -43,13 +44,27 @@ std::string flag_value(const std::string& keyword, py::handle value) {
                          std::string(py::str(py::type::of(value).attr("__name__"))));
 }
 
+// The command line ends a value at a NUL byte: "400\0garbage" would run with 400.
+std::string flag_value(const std::string& keyword, py::handle value) {
+    std::string text = flag_text(keyword, value);
+    if (text.find('\0') != std::string::npos)
+        throw pe::InputError("popengine: " + keyword + " holds a NUL character");
+    return text;
+}
+
 // argv for the command: "popengine COMMAND --flag=value ...". The "=" form keeps a value from reading as a flag.
-std::vector<std::string> command_line(const std::string& command, const py::kwargs& keywords) {
+// A keyword the command does not take is named as such before its value's type is looked at.
+std::vector<std::string> command_line(const std::string& command, const py::kwargs& keywords,
+                                      const std::vector<pe::cli::Flag>& table) {
     std::vector<std::string> args = {"popengine", command};
     for (auto [key, value] : keywords) {
         if (value.is_none()) continue;
         std::string flag = key.cast<std::string>();
         for (char& c : flag) c = c == '_' ? '-' : c;
+        const bool known = std::any_of(table.begin(), table.end(), [&](const pe::cli::Flag& f) { return f.name == flag; });
+        if (!known)
+            throw pe::InputError("popengine " + command + ": unknown flag --" + flag + " (keyword " + key.cast<std::string>() +
+                                 "; help(popengine." + command + ") lists them)");
         args.push_back("--" + flag + "=" + flag_value(key.cast<std::string>(), value));
     }
     return args;
@@ -65,14 +80,14 @@ std::vector<char*> argv_of(std::vector<std::string>& args) {
 class ValidationWatch {
 public:
     void check() const {
-        const std::uint64_t messages = pe::vk::validation_message_count() - before_;
+        const std::uint64_t messages = pe::validation_message_count() - before_;
         if (messages != 0)
             throw std::runtime_error("popengine: the Vulkan validation layer reported " + std::to_string(messages) +
                                      " message(s) (POPENGINE_VALIDATION is set)");
     }
 
 private:
-    std::uint64_t before_ = pe::vk::validation_message_count();
+    std::uint64_t before_ = pe::validation_message_count();
 };
 
 template <typename T>
@@ -125,7 +140,7 @@ void add_walk(py::dict& out, const pe::cli::LoadedReference& loaded, const pe::g
 
 py::dict ga(const py::kwargs& keywords) {
     using namespace pe;
-    std::vector<std::string> args = command_line("ga", keywords);
+    std::vector<std::string> args = command_line("ga", keywords, ga_keywords());
     std::vector<char*> argv = argv_of(args);
     cli::Flags flags("ga", "", ga_keywords());
     flags.parse(int(argv.size()), argv.data(), 2);
@@ -182,7 +197,7 @@ py::dict ga(const py::kwargs& keywords) {
 // The main job, `popengine learn`, with its own checks and safe outputs: the folder is written beside `out` and
 // swapped in whole. Returns its summary.json.
 py::object learn(const py::object& out, const py::kwargs& keywords) {
-    std::vector<std::string> args = command_line("learn", keywords);
+    std::vector<std::string> args = command_line("learn", keywords, pe::cli::learn_command_flags());
     const std::string folder = flag_value("out", out);
     args.push_back("--out=" + folder);
     std::vector<char*> argv = argv_of(args);
@@ -204,7 +219,7 @@ std::string keyword_help(const std::vector<pe::cli::Flag>& table) {
         for (char& c : keyword) c = c == '-' ? '_' : c;
         text << "  " << keyword << (flag.default_value.empty() ? "" : "=" + flag.default_value) << ": " << flag.help;
         if (flag.kind == pe::cli::Flag::Kind::integer || flag.kind == pe::cli::Flag::Kind::real)
-            text << " [" << flag.min << ", " << flag.max << "]";
+            text << " " << pe::cli::range_text(flag);
         text << "\n";
     }
     return text.str();
@@ -229,7 +244,7 @@ PYBIND11_MODULE(popengine, m) {
     m.def("ga", &ga, ga_doc.c_str());
     m.def("learn", &learn, py::arg("out") = "results",
           "learn(out='results', **flags) -> dict: the main job, `popengine learn --out OUT` (flags as for ga, and\n"
-          "ql_characters, ql_iterations, ql_steps); writes the results folder and returns its summary.json.");
-    m.def("validation_messages", &pe::vk::validation_message_count,
+          "runs, ql_iterations, ql_steps); writes the results folder and returns its summary.json.");
+    m.def("validation_messages", &pe::validation_message_count,
           "Vulkan validation messages seen by this process (POPENGINE_VALIDATION=1 turns the layer on).");
 }

@@ -9,8 +9,9 @@
 
 #include "cli/commands.hpp"
 #include "cli/output_paths.hpp"
+#include "printable.hpp"
+#include "device_diagnostics.hpp"
 #include "errors.hpp"
-#include "vulkan/context.hpp"
 
 namespace {
 
@@ -67,22 +68,22 @@ int main(int argc, char** argv) {
         return 2;
     }
     try {
-        return pe::vk::exit_status_after_validation(command->second.first(argc, argv));
+        return pe::exit_status_after_validation(command->second.first(argc, argv));
     } catch (const pe::InputError& error) {
-        std::cerr << error.what() << "\n";
+        std::cerr << pe::printable(error.what()) << "\n";
         return 2;
     } catch (const pe::ResourceError& error) {
-        std::cerr << "popengine: " << error.what() << "\n";
+        std::cerr << "popengine: " << pe::printable(error.what()) << "\n";
         return 3;
     } catch (const std::bad_alloc&) {
         std::cerr << "popengine: out of memory: an allocation of " << failed_allocation_bytes.load()
                   << " bytes failed (std::bad_alloc); give smaller work or a machine with more memory\n";
         return 3;
-    } catch (const pe::vk::Error& error) {
-        std::cerr << "popengine: " << error.what() << "\n";
+    } catch (const pe::DeviceError& error) {
+        std::cerr << "popengine: " << pe::printable(error.what()) << "\n";
         return 4;
     } catch (const std::exception& error) {
-        std::cerr << "popengine: " << error.what() << "\n";
+        std::cerr << "popengine: " << pe::printable(error.what()) << "\n";
         return 1;
     }
 }

@@ -2,7 +2,7 @@
 // learnable transformation of each character, all learning in one dispatch on the Vulkan backend, or threaded over
 // learners on the CPU backend, from the same kernel source (kernels/ql.h) and the same random numbers.
 //
-// Semantics (the paper leaves these open; README "Q-learning" says why):
+// Semantics (the paper leaves these open; docs/design.md "Q-learning" says why):
 // - State: the frame f (0..F-1), transitions f -> f+1, the episode ends after frame F-1.
 // - Actions: A increments of the learner's transformation; by default evenly spaced with 0 included,
 //   value_k = (k - A/2) * m / max((A-1)/2, 1), m the largest |increment| of that transformation in the reference:

@@ -88,6 +88,15 @@ def test_a_bad_argument_raises_value_error_naming_it(flags, named):
     assert named in str(error.value)
 
 
+# Issue 27: a NUL byte ended the value on the way to the flag parser ("400\x00garbage" ran with 400), and a
+# keyword ga does not take was refused for its value's type instead.
+def test_a_nul_byte_or_an_unknown_keyword_is_refused_naming_it():
+    with pytest.raises(ValueError, match="population holds a NUL character"):
+        popengine.ga(backend="cpu", population="400\x00garbage")
+    with pytest.raises(ValueError, match="unknown flag --mpi"):
+        popengine.ga(backend="cpu", mpi=True)
+
+
 def test_a_value_of_the_wrong_type_raises_type_error():
     with pytest.raises(TypeError, match="population"):
         popengine.ga(population=True)

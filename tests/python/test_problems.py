@@ -1,5 +1,5 @@
 # popengine.ga on the built-in benchmarks: each best chromosome's cost recomputed by NumPy from the textbook
-# formula, the CLI's JSON for the same flags, and both backends bit for bit.
+# formula, the CLI's JSON for the same flags, and both backends by the one rule (agreement.py).
 import json
 import subprocess
 
@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import popengine
+from agreement import assert_backends_agree
 
 
 def sphere(x):
@@ -66,8 +67,7 @@ def test_vulkan_gives_the_cpus_results(problem):
     flags = dict(FLAGS, problem=problem, mi=20)
     cpu = popengine.ga(**flags)
     vulkan = popengine.ga(**dict(flags, backend="vulkan"))
-    for key in ("cost", "steps", "cost_curve", "best_chromosomes"):
-        np.testing.assert_array_equal(vulkan[key], cpu[key], err_msg=key)
+    assert_backends_agree(cpu, vulkan, ("cost", "steps", "cost_curve", "best_chromosomes"), problem)
 
 
 @pytest.mark.parametrize("flags, named", [

@@ -1,9 +1,9 @@
-# The Vulkan backend (lavapipe in the tests) computes what the CPU backend does, bit for bit, as the C++
-# conformance tests hold it to.
-import numpy as np
+# The Vulkan backend (lavapipe in the tests) computes what the CPU backend does, bit for bit there, as the C++
+# conformance tests hold it to (agreement.py: the one rule for any device).
 import pytest
 
 import popengine
+from agreement import assert_backends_agree
 
 
 @pytest.mark.parametrize("layout", ["clustered", "whole"])
@@ -12,6 +12,7 @@ def test_vulkan_gives_the_cpus_results(layout):
     cpu = popengine.ga(backend="cpu", **flags)
     vulkan = popengine.ga(backend="vulkan", **flags)
     assert (cpu["backend"], vulkan["backend"]) == ("cpu", "vulkan")
-    for key in ("cost", "steps", "cost_curve", "motion_error", "motion_error_curve", "learned"):
-        np.testing.assert_array_equal(vulkan[key], cpu[key], err_msg=key)
-    assert vulkan["evaluations"] == cpu["evaluations"]
+    assert_backends_agree(cpu, vulkan, ("cost", "steps", "cost_curve", "motion_error", "motion_error_curve", "learned"),
+                          layout)
+    if "llvmpipe" in vulkan["device"]:
+        assert vulkan["evaluations"] == cpu["evaluations"]
