@@ -16,6 +16,7 @@ option(POPENGINE_BENCH_PAGMO "Measure pagmo2's sga beside popengine in popengine
 add_executable(popengine_experiments
     ${CMAKE_CURRENT_SOURCE_DIR}/experiments.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/measure.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/steps_analysis.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/peers.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/stream.cpp)
 target_link_libraries(popengine_experiments PRIVATE popengine_lib Threads::Threads)

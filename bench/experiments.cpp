@@ -35,6 +35,7 @@
 #include "peers.hpp"
 #include "ql/ql.hpp"
 #include "report/svg.hpp"
+#include "steps_analysis.hpp"
 #include "stream.hpp"
 
 namespace pe::bench {
@@ -452,6 +453,7 @@ int run_experiments(const Options& options) {
             std::cerr << "popengine_experiments: " << paper.name << " " << ga::to_string(layout) << " done\n";
         }
     }
+    write_steps_analysis(later, *backends[0], reference, trials);
     {
         // Table 2's clustered cost curves, averaged over pairings, one series per mating.
         const TableRun& table2 = tables[0];
