@@ -26,6 +26,7 @@ struct MatingSteps {
     double first_below = 0;      // the generation by which every cluster had once been below AC
     double reopened = 0;         // clusters a moved base put back above AC after they had been below it
     double initial_best = 0;     // a cluster's best cost in the initial population
+    double cost = 0;             // the trial's at its end (clustered: the mean of its clusters' best costs)
     std::map<std::uint32_t, int> slowest_frames;
     int trials = 0;
 };
@@ -74,6 +75,7 @@ std::map<ga::Mating, MatingSteps> take_apart(const ga::Result& result, const ga:
             if (cluster.generations > result.populations[run * clusters + slowest].generations) slowest = f;
         }
         steps.steps += trial.steps;
+        steps.cost += trial.cost;
         steps.first_below += first;
         ++steps.slowest_frames[slowest];
         ++steps.trials;
@@ -129,7 +131,10 @@ void write_steps_analysis(std::ostream& md, Backend& backend, const motion::Refe
         {"original chaining", ga::Chaining::original},
         {"AC 1.0", ga::Chaining::learned, 1.0},
         {"AC 3.0", ga::Chaining::learned, 3.0},
+        {"AC 0.1", ga::Chaining::learned, 0.1},
+        {"AC 0.05", ga::Chaining::learned, 0.05},
         {"mutation 0.2", ga::Chaining::learned, 1.5, 0.2},
+        {"AC 0 (all 100 generations)", ga::Chaining::learned, 0.0},
     };
     md << "\n## Table 2's steps taken apart (clustered, N = 320, MI = 100, " << trials << " trials a setting, backend "
        << backend.name() << ")\n\n"
@@ -137,16 +142,20 @@ void write_steps_analysis(std::ostream& md, Backend& backend, const motion::Refe
        << " table (the last generation a trial's slowest cluster bred); *first below AC*, the generation by which"
        << " every cluster of a trial had once been below AC; *reopened*, a trial's clusters that a moved base (learned"
        << " chaining) put back above AC after that; *initial best*, a cluster's best cost before the first"
-       << " generation; the frame most often slowest.\n\n"
-       << "| run | mating | steps | first below AC | reopened | initial best | slowest frame |\n|---|---|---|---|---|---|---|\n";
+       << " generation; the frame most often slowest; the trial's cost at its end.\n\n"
+       << "| run | mating | steps | first below AC | reopened | initial best | slowest frame | cost |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
     ga::Result table_run;
     for (const Variant& variant : variants) {
         const ga::Config config = variant_config(variant, trials);
         ga::Result result = ga::run(backend, reference, config);
+        const bool stops = variant.acceptable_cost > 0;   // AC 0: every trial runs to MI, nothing to take apart
         for (const auto& [mating, steps] : take_apart(result, config, reference.frames)) {
-            md << "| " << variant.name << " | " << ga::to_string(mating) << " | " << fixed(steps.steps / steps.trials, 2)
-               << " | " << fixed(steps.first_below / steps.trials, 2) << " | " << fixed(steps.reopened / steps.trials, 2)
-               << " | " << fixed(steps.initial_best / steps.trials, 2) << " | " << most_often_slowest(steps) << " |\n";
+            const auto mean = [&](double sum) { return fixed(sum / steps.trials, 2); };
+            md << "| " << variant.name << " | " << ga::to_string(mating) << " | " << mean(steps.steps) << " | "
+               << (stops ? mean(steps.first_below) : "-") << " | " << (stops ? mean(steps.reopened) : "-") << " | "
+               << mean(steps.initial_best) << " | " << (stops ? most_often_slowest(steps) : "-") << " | "
+               << fixed(steps.cost / steps.trials, 3) << " |\n";
         }
         if (&variant == &variants.front()) table_run = std::move(result);
         std::cerr << "popengine_experiments: steps analysis, " << variant.name << " done\n";
