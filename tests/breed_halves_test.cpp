@@ -15,6 +15,7 @@
 #include "ga/problem.hpp"
 #include "test_support.hpp"
 #include "vulkan/context.hpp"
+#include "vulkan/device_time.hpp"
 
 namespace {
 

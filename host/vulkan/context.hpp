@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "errors.hpp"
+#include "vulkan/device_time.hpp"
 #include "vulkan/functions.hpp"
 #include "vulkan/pipeline_cache.hpp"
 #include "vulkan/shadow_memory.hpp"
@@ -153,18 +154,6 @@ struct Pipeline {
     VkPipeline pipeline = VK_NULL_HANDLE;
 };
 
-// Device time of submissions that may overlap (a breed's two halves on a GPU) and finish in either order:
-// add() returns the ticks of a submission's [start, end) that no recent one covered, so each counts once.
-// Recent: the last kRecent disjoint stretches, more than the submissions in flight at once.
-class BusyTicks {
-public:
-    std::uint64_t add(std::uint64_t start, std::uint64_t end);
-
-private:
-    static constexpr std::size_t kRecent = 8;
-    std::vector<std::pair<std::uint64_t, std::uint64_t>> recent_;   // disjoint, by start
-};
-
 class Context {
 public:
     struct Options {
@@ -195,7 +184,7 @@ public:
     // two halves) counted once, except where the timestamps wrap (timestampValidBits < 64: each in whole). The
     // test seam POPENGINE_VULKAN_NO_TIMESTAMPS=1 makes a Context treat its queue as having no timestamps, as
     // some compute-only queue families have none.
-    double device_seconds() const { return device_ns_ * 1e-9; }
+    double device_seconds() const { return device_time_.seconds(); }
 
     // Built once per (shader, specialization constants) and kept for the Context's life, through the pipeline
     // cache on disk where there is one; the cache is written back when the Context is destroyed.
@@ -223,9 +212,10 @@ private:
     bool validation_ = false;
     bool simulate_discrete_memory_ = false;
     friend class Sequence;   // adds each run's device time
-    void add_device_time(const std::array<std::uint64_t, 2>& stamps);   // a run's start and end ticks
-    double device_ns_ = 0;
-    BusyTicks busy_ticks_;
+    void add_device_time(const std::array<std::uint64_t, 2>& stamps) {   // a run's start and end ticks
+        device_time_.add(stamps, info_.timestamp_valid_bits, info_.timestamp_period_ns);
+    }
+    DeviceTime device_time_;
     std::map<std::pair<const Shader*, std::vector<std::uint32_t>>, Pipeline> pipelines_;
     std::unique_ptr<PipelineCache> pipeline_cache_;
 };
