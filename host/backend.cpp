@@ -5,20 +5,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <iterator>
-#include <ostream>
 
 #include "errors.hpp"
-#include "vulkan/context.hpp"
 
 namespace pe {
-
-BackendChoice parse_backend_choice(const std::string& name) {
-    if (name == "cpu") return BackendChoice::cpu;
-    if (name == "vulkan") return BackendChoice::vulkan;
-    if (name == "auto") return BackendChoice::automatic;
-    throw InputError("unknown backend '" + name + "' (expected cpu, vulkan or auto)");
-}
 
 Batch::Batch(const BatchShape& shape, Targets targets, std::uint32_t tile_width)
     : shape_(shape), layout_(TileLayout::of(shape, tile_width)), targets_(std::move(targets)) {
@@ -344,41 +334,6 @@ void check_host_memory(std::uint64_t bytes, const std::string& what) {
 std::uint64_t batch_bytes(const BatchShape& shape, const Targets& targets, std::uint32_t tile_width) {
     TileLayout layout = TileLayout::of(shape, tile_width);
     return (layout.gene_floats() + layout.slots() + targets.rows.size() + targets.row_of_population.size()) * 4;
-}
-
-namespace {
-
-// True where a usable Vulkan device is a GPU (discrete, integrated, virtual or other). A CPU implementation
-// (lavapipe) runs the kernels on the cores the CPU backend uses, with Vulkan's overheads on top, so `auto` takes
-// the CPU backend there, saying so on `notices`. Throws vk::Error where Vulkan cannot be opened.
-bool fastest_device_is_a_gpu(std::ostream& notices) {
-    const std::vector<vk::DeviceInfo> devices = vk::enumerate_devices();
-    std::vector<vk::DeviceInfo> usable;
-    std::copy_if(devices.begin(), devices.end(), std::back_inserter(usable), [](const auto& d) { return d.usable(); });
-    if (usable.empty()) throw vk::Error("Vulkan: no device has a compute queue and VK_KHR_push_descriptor");
-    if (std::any_of(usable.begin(), usable.end(), [](const auto& d) { return d.type != VK_PHYSICAL_DEVICE_TYPE_CPU; })) {
-        return true;
-    }
-    notices << "popengine: the only Vulkan device is a CPU implementation (" << usable.front().name
-            << "), slower than the CPU backend on the same cores; using the CPU backend (--backend vulkan selects it)\n";
-    return false;
-}
-
-}  // namespace
-
-std::unique_ptr<Backend> make_backend(const BackendOptions& options, std::ostream& notices) {
-    switch (options.choice) {
-        case BackendChoice::cpu: return make_cpu_backend(options.cpu_threads);
-        case BackendChoice::vulkan: return make_vulkan_backend(options.device_index);
-        case BackendChoice::automatic:
-            try {
-                if (options.device_index || fastest_device_is_a_gpu(notices)) return make_vulkan_backend(options.device_index);
-            } catch (const vk::Error& error) {
-                notices << "popengine: no usable Vulkan device (" << error.what() << "); using the CPU backend\n";
-            }
-            return make_cpu_backend(options.cpu_threads);
-    }
-    throw InputError("unknown backend choice");
 }
 
 }  // namespace pe

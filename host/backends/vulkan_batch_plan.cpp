@@ -10,8 +10,6 @@
 namespace pe {
 namespace {
 
-std::uint64_t round_up(std::uint64_t value, std::uint64_t multiple) { return (value + multiple - 1) / multiple * multiple; }
-
 std::uint64_t region_bytes(const TileChunk& chunk, const TileLayout& layout, const RecordSlack& slack) {
     return round_up(std::uint64_t(chunk.tiles) * layout.tile_width * kPairRecordBytes + slack.flush_unit,
                     slack.alignment);

@@ -12,6 +12,10 @@
 
 namespace pe {
 
+inline std::uint64_t round_up(std::uint64_t value, std::uint64_t multiple) {
+    return (value + multiple - 1) / multiple * multiple;
+}
+
 // llvmpipe (lavapipe) silently ends a shader invocation's loops after 65,535 iterations in all
 // (LP_MAX_TGSI_LOOP_ITERATIONS). Its code for the breed spends about three a gene: a loop inside a branch costs
 // an iteration even where no lane takes it. A longer chromosome would be bred and costed over its first genes
