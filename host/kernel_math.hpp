@@ -10,6 +10,7 @@ using namespace glm;
 #include "../kernels/common.h"
 #include "../kernels/philox.h"
 #include "../kernels/layout.h"
+#include "../kernels/dispatch.h"
 #include "../kernels/ql.h"
 #include "../kernels/ga.h"
 }  // namespace pe::kernel

@@ -1,10 +1,11 @@
 #version 450
 // Cost of every chromosome of a run of the bound tiles (kernels/ga_ops.h): one invocation per slot.
 #extension GL_GOOGLE_include_directive : require
+#include "dispatch.h"
 #include "layout.h"
 #include "ga.h"
 
-layout(local_size_x = 64) in;
+layout(local_size_x = SLOT_WORKGROUP_SIZE) in;
 layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
@@ -16,13 +17,7 @@ layout(std430, binding = 1) writeonly buffer Costs { float costs[]; };
 layout(std430, binding = 2) readonly buffer Targets { float targets[]; };
 layout(std430, binding = 3) readonly buffer TargetRowOf { uint target_row_of[]; };
 
-layout(push_constant) uniform Push {
-    uint first_tile;            // global index of the first tile bound: names the populations
-    uint tiles_per_population;
-    uint chromosomes;           // per population; lanes past it are padding
-    uint begin_tile;            // the bound tiles costed, [begin_tile, end_tile)
-    uint end_tile;
-} push;
+layout(push_constant) uniform Push { CostPush push; };
 
 uint target_row;
 

@@ -7,6 +7,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_buffer_reference : require
 #extension GL_EXT_buffer_reference_uvec2 : require
+#include "dispatch.h"
 #include "layout.h"
 #include "ga.h"
 
@@ -30,26 +31,12 @@ layout(std430, binding = 2) readonly buffer Pairs { uvec4 pairs[]; };
 layout(std430, binding = 3) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
 layout(std430, binding = 4) readonly buffer MutationSkips { uint mutation_skips[]; };
-// Written by the host each generation; the first three words are the indirect dispatch's workgroup counts, so
-// the recorded command buffer is submitted unchanged generation after generation. The pairs are records
-// first_pair .. first_pair + pair_count - 1 (a breed's second half follows its first in the same records).
-layout(std430, binding = 5) readonly buffer Dispatch {
-    uvec3 workgroups;
-    uint pair_count;
-    uint generation;
-    uint first_pair;
-} dispatch;
+// Written by the host each generation (kernels/dispatch.h).
+layout(std430, binding = 5) readonly buffer Dispatch { GaBreedDispatch dispatch; };
 // Per setting, TRANSFORMS gene ranges m_t.
 layout(std430, binding = 6) readonly buffer GeneRanges { float gene_ranges[]; };
 
-layout(push_constant) uniform Push {
-    uvec2 genes;        // the address of the segment's genes
-    uvec2 costs;        // the address of its first slot's cost
-    uint first_tile;    // the segment's
-    uint tiles_per_population;
-    uint key_low;
-    uint key_high;
-} push;
+layout(push_constant) uniform Push { GaBreedPush push; };
 
 uint target_row;       // the first float of the population's data row
 uint mutation_table;   // the offset of its mutation thresholds

@@ -3,10 +3,11 @@
 // Score mode (WRITE = 0) costs candidate round*N + c for every slot c; write mode (WRITE = 1) regenerates the
 // candidate the host chose for each slot, writes its genes and its cost.
 #extension GL_GOOGLE_include_directive : require
+#include "dispatch.h"
 #include "layout.h"
 #include "ga.h"
 
-layout(local_size_x = 64) in;                   // one invocation per slot
+layout(local_size_x = SLOT_WORKGROUP_SIZE) in;
 layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
@@ -24,15 +25,7 @@ layout(std430, binding = 5) readonly buffer Settings { uvec4 settings[]; };
 // Per setting, TRANSFORMS gene ranges m_t.
 layout(std430, binding = 6) readonly buffer GeneRanges { float gene_ranges[]; };
 
-layout(push_constant) uniform Push {
-    uint first_tile;
-    uint tiles_per_population;
-    uint chromosomes;
-    uint round;
-    uint key_low;
-    uint key_high;
-    uint tiles;                 // bound
-} push;
+layout(push_constant) uniform Push { GaInitPush push; };
 
 uint target_row;
 uint range_table;

@@ -3,9 +3,10 @@
 // slot in this chunk to the migrants buffer; after a barrier, SCATTER copies migrants over their destination
 // slots in this chunk. Sources and destinations may lie in different chunks or buffers.
 #extension GL_GOOGLE_include_directive : require
+#include "dispatch.h"
 #include "layout.h"
 
-layout(local_size_x = 64) in;
+layout(local_size_x = SLOT_WORKGROUP_SIZE) in;
 layout(constant_id = 0) const uint TILE_WIDTH = 64u;
 layout(constant_id = 1) const uint GENES = 150u;
 layout(constant_id = 2) const uint SCATTER = 0u;
@@ -14,10 +15,7 @@ layout(std430, binding = 0) buffer Genes { float genes[]; };
 layout(std430, binding = 1) buffer Costs { float costs[]; };
 layout(std430, binding = 2) buffer Migrants { float migrants[]; };   // per migrant: GENES genes, then its cost
 layout(std430, binding = 3) readonly buffer Moves { uvec2 moves[]; };  // slot in this chunk, migrant index
-layout(std430, binding = 4) readonly buffer Dispatch {
-    uvec3 workgroups;
-    uint move_count;
-} dispatch;
+layout(std430, binding = 4) readonly buffer Dispatch { GaMigrateDispatch dispatch; };
 
 void main() {
     uint index = gl_GlobalInvocationID.x;

@@ -2,19 +2,12 @@
 // Writes Philox4x32-10 blocks for counters (first + i, stream_a, stream_b, stream_c): lets tests compare the
 // device's generator with the known answers and with the CPU word for word.
 #extension GL_GOOGLE_include_directive : require
+#include "dispatch.h"
 #include "philox.h"
 
-layout(local_size_x = 64) in;
+layout(local_size_x = SLOT_WORKGROUP_SIZE) in;
 layout(std430, binding = 0) writeonly buffer Words { uvec4 words[]; };
-layout(push_constant) uniform Push {
-    uint key_low;
-    uint key_high;
-    uint first;
-    uint stream_a;
-    uint stream_b;
-    uint stream_c;
-    uint blocks;
-} push;
+layout(push_constant) uniform Push { PhiloxPush push; };
 
 void main() {
     uint i = gl_GlobalInvocationID.x;

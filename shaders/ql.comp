@@ -6,19 +6,15 @@
 // memory between slices, lane-interleaved so that a workgroup's scans of one frame's actions read consecutive
 // addresses; lanes share nothing, so no barriers.
 #extension GL_GOOGLE_include_directive : require
+#include "dispatch.h"
 
 layout(local_size_x_id = 0) in;                   // LANES
 layout(constant_id = 1) const uint FRAMES = 25u;
 layout(constant_id = 2) const uint TRANSFORMS = 6u;
 layout(constant_id = 3) const uint MAX_ACTIONS = 40u;
 
-// A run given no tables starts from Q = 0: dispatches with this flag only zero rows [first_frame, end_frame).
-const uint ZERO_ROWS = 1u;
-
-// A slice runs the positions (step, frame) from (first_step, first_frame) up to (end_step, end_frame) of one
-// iteration: steps 0..steps-1 are its episodes, step `steps` its greedy roll-out, whose end, (steps + 1, 0),
-// records the policy and its error. A slice that starts or ends inside an episode or the roll-out finds or leaves
-// the learner's QlEpisodeState and path in `states`.
+// A slice (kernels/dispatch.h: QlPush) that starts or ends inside an episode or the roll-out finds or leaves the
+// learner's QlEpisodeState and path in `states`.
 
 // Problem: start[TRANSFORMS], then original[FRAMES][TRANSFORMS], then action_value[TRANSFORMS][MAX_ACTIONS].
 layout(std430, binding = 0) readonly buffer Problem { float problem[]; };
@@ -28,25 +24,7 @@ layout(std430, binding = 3) writeonly buffer Errors { float errors[]; };      //
 layout(std430, binding = 4) writeonly buffer Policies { uint policies[]; };   // [character][transform][frame]
 layout(std430, binding = 5) buffer States { uint states[]; };   // [character][transform][4 + FRAMES], where split
 
-layout(push_constant) uniform Push {
-    uint key_low;
-    uint key_high;
-    uint first_character;   // of this chunk in the batch: names the random streams
-    uint characters;        // in this chunk
-    uint iteration;
-    uint steps;             // episodes per iteration
-    uint first_step;        // where this slice starts and ends within the iteration (see above)
-    uint first_frame;
-    uint end_step;
-    uint end_frame;
-    float alpha;
-    float gamma;
-    float lambda;
-    float epsilon;          // of this iteration (kernels/ql.h: ql_epsilon, on the host)
-    uint flags;
-    uint trace_reach;       // kernels/ql.h: ql_trace_reach
-    uint first_iteration;   // of this run's call: errors hold its iterations only
-} push;
+layout(push_constant) uniform Push { QlPush push; };
 
 uint table_base;
 uint transform;
@@ -96,7 +74,7 @@ void main() {
     table_base = gl_WorkGroupID.x * FRAMES * MAX_ACTIONS * gl_WorkGroupSize.x + lane;
     uint learner = character * TRANSFORMS + transform;
 
-    if ((push.flags & ZERO_ROWS) != 0u) {
+    if ((push.flags & QL_ZERO_ROWS) != 0u) {
         for (uint s = push.first_frame; s < push.end_frame; ++s)
             for (uint a = 0u; a < actions; ++a) QL_Q(s, a) = 0.0;
         return;

@@ -1,7 +1,9 @@
 // The embedded shaders with their bindings and push constants, as the Vulkan backend dispatches them.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 
+#include "kernel_math.hpp"
 #include "problem_kernels.hpp"
 #include "vulkan/context.hpp"
 
@@ -13,56 +15,26 @@ extern const std::span<const std::uint32_t> ql;
 
 namespace pe::shaders {
 
-// Push constants, laid out as the shaders declare them (std430: scalars packed in order).
-struct CostPush {
-    std::uint32_t first_tile;
-    std::uint32_t tiles_per_population;
-    std::uint32_t chromosomes;
-    std::uint32_t begin_tile, end_tile;
-};
+// Push constants and dispatch records: kernels/dispatch.h. std430 puts a uvec2 on 8 bytes, GLM on 4: the
+// breed's block keeps its uvec2s where both agree.
+using kernel::CostPush;
+using kernel::GaBreedDispatch;
+using kernel::GaBreedPush;
+using kernel::GaInitPush;
+using kernel::GaMigrateDispatch;
+using kernel::PhiloxPush;
+static_assert(sizeof(GaBreedPush) == 32 && offsetof(GaBreedPush, costs) == 8 && offsetof(GaBreedPush, first_tile) == 16,
+              "ga_breed.comp's push block: two uvec2, four uint");
 
-struct PhiloxPush {
-    std::uint32_t key_low, key_high;
-    std::uint32_t first;
-    std::uint32_t stream_a, stream_b, stream_c;
-    std::uint32_t blocks;
-};
+// A buffer's address as the shaders take it (GL_EXT_buffer_reference_uvec2): low word first.
+inline kernel::uvec2 address_words(VkDeviceAddress address) {
+    return {std::uint32_t(address), std::uint32_t(address >> 32)};
+}
 
-struct GaInitPush {
-    std::uint32_t first_tile;
-    std::uint32_t tiles_per_population;
-    std::uint32_t chromosomes;
-    std::uint32_t round;
-    std::uint32_t key_low, key_high;
-    std::uint32_t tiles;
-};
-// cost.comp's and ga_init.comp's: one invocation per slot.
-inline constexpr std::uint32_t kSlotWorkgroupSize = 64;
-
-struct GaBreedPush {
-    VkDeviceAddress genes;   // the segment's
-    VkDeviceAddress costs;   // of the segment's first slot
-    std::uint32_t first_tile;
-    std::uint32_t tiles_per_population;
-    std::uint32_t key_low, key_high;
-};
-
-static_assert(sizeof(GaBreedPush) == 32, "ga_breed.comp's push block: two uvec2, four uint");
-
-// ga_breed.comp's Dispatch block: an indirect dispatch followed by what the shader reads.
-struct GaBreedDispatch {
-    std::uint32_t workgroups[3];
-    std::uint32_t pair_count;
-    std::uint32_t generation;
-    std::uint32_t first_pair;   // of the chunk's records: a breed's second half follows its first
-};
-
-// ga_migrate.comp's Dispatch block.
-struct GaMigrateDispatch {
-    std::uint32_t workgroups[3];
-    std::uint32_t move_count;
-};
-inline constexpr std::uint32_t kMigrateWorkgroupSize = 64;
+// The workgroups of the shaders that run SLOT_WORKGROUP_SIZE invocations each, for `invocations`.
+inline std::uint32_t workgroups_for(std::uint64_t invocations) {
+    return std::uint32_t((invocations + kernel::SLOT_WORKGROUP_SIZE - 1) / kernel::SLOT_WORKGROUP_SIZE);
+}
 
 // A problem's three GA shaders (problem_kernels.hpp): shaders/cost.comp, ga_init.comp and ga_breed.comp
 // compiled with it.

@@ -233,7 +233,7 @@ std::vector<std::uint32_t> VulkanBackend::philox_blocks(std::uint64_t seed, std:
                                    first[3], blocks};
     const vk::BufferRange bindings[] = {{&words}};
     vk::Sequence sequence(context_);
-    sequence.dispatch(context_.pipeline(shaders::philox_fill, {}), bindings, &push, (blocks + 63) / 64);
+    sequence.dispatch(context_.pipeline(shaders::philox_fill, {}), bindings, &push, shaders::workgroups_for(blocks));
     sequence.run();
     words.invalidate();
     const auto* mapped = static_cast<const std::uint32_t*>(words.mapped());
@@ -341,8 +341,7 @@ std::unique_ptr<vk::Sequence> VulkanBackend::record_evaluate(const VulkanBatch& 
 // The workgroups of `tiles` tiles for the shaders that run one invocation per slot; never more than the
 // tiles, which the plan keeps within maxComputeWorkGroupCount.
 std::uint32_t VulkanBackend::slot_workgroups(const TileLayout& layout, std::uint64_t tiles) {
-    const std::uint64_t slots = tiles * layout.tile_width;
-    return std::uint32_t((slots + shaders::kSlotWorkgroupSize - 1) / shaders::kSlotWorkgroupSize);
+    return shaders::workgroups_for(tiles * layout.tile_width);
 }
 
 std::unique_ptr<Backend> make_vulkan_backend(std::optional<std::uint32_t> device_index) {

@@ -93,10 +93,11 @@ std::unique_ptr<vk::Sequence> VulkanBackend::record_breed(const VulkanBatch& bat
     for (std::size_t k = 0; k < batch.plan.chunks.size(); ++k) {
         const TileChunk& chunk = batch.plan.chunks[k];
         const std::uint64_t segment_tile = chunk.first_tile - chunk.first_tile_in_segment;
-        const shaders::GaBreedPush push{batch.gene_segments[chunk.segment].device_address(),
-                                        batch.costs.device_address() + segment_tile * batch.slot_tile_bytes(),
-                                        static_cast<std::uint32_t>(segment_tile), layout.tiles_per_population,
-                                        std::uint32_t(batch.ga.seed), std::uint32_t(batch.ga.seed >> 32)};
+        const shaders::GaBreedPush push{
+            shaders::address_words(batch.gene_segments[chunk.segment].device_address()),
+            shaders::address_words(batch.costs.device_address() + segment_tile * batch.slot_tile_bytes()),
+            static_cast<std::uint32_t>(segment_tile), layout.tiles_per_population, std::uint32_t(batch.ga.seed),
+            std::uint32_t(batch.ga.seed >> 32)};
         const vk::BufferRange bindings[] = {
             {&batch.target_rows},
             {&batch.row_of_population},

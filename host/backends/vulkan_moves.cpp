@@ -145,8 +145,7 @@ void VulkanBackend::write_moves(VulkanBatch& batch, int direction, std::vector<s
             region[2 * count] = std::uint32_t(moves[next].first - first_slot);
             region[2 * count + 1] = moves[next].second;
         }
-        const shaders::GaMigrateDispatch counts{
-            {(count + shaders::kMigrateWorkgroupSize - 1) / shaders::kMigrateWorkgroupSize, 1, 1}, count};
+        const shaders::GaMigrateDispatch counts{{shaders::workgroups_for(count), 1, 1}, count};
         std::memcpy(dispatch + (2 * k + std::size_t(direction)) * batch.move_dispatch_stride(), &counts, sizeof(counts));
     }
     batch.moves.flush();

@@ -28,16 +28,9 @@ extern const std::span<const std::uint32_t> ql;
 namespace pe {
 namespace {
 
-// Laid out as shaders/ql.comp declares it (std430: scalars packed in order).
-struct Push {
-    std::uint32_t key_low, key_high;
-    std::uint32_t first_character, characters;
-    std::uint32_t iteration, steps, first_step, first_frame, end_step, end_frame;
-    float alpha, gamma, lambda, epsilon;
-    std::uint32_t flags;
-    std::uint32_t trace_reach, first_iteration;
-};
-const std::uint32_t kZeroRows = 1;
+// kernels/dispatch.h: scalars only, so std430 and C++ agree; within the 128 bytes every device offers.
+using Push = kernel::QlPush;
+static_assert(sizeof(Push) <= 128, "ql.comp's push block exceeds the guaranteed maxPushConstantsSize");
 
 const vk::Shader kShader{"ql.comp", spirv::ql, 6, sizeof(Push)};
 
@@ -315,7 +308,7 @@ private:
             Push zero = shared_push();
             zero.first_frame = rows.first;
             zero.end_frame = rows.end;
-            zero.flags = kZeroRows;
+            zero.flags = kernel::QL_ZERO_ROWS;
             dispatch_chunks(sequence, pipeline_, plan_, problem_, device_, chunks_, zero);
         }
         return true;
