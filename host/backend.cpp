@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "errors.hpp"
+#include "kernel_math.hpp"
 
 namespace pe {
 
@@ -46,6 +47,15 @@ void Batch::replace_target_rows(std::span<const std::uint32_t> rows, std::span<c
         std::copy(values.begin() + std::ptrdiff_t(i * stride), values.begin() + std::ptrdiff_t((i + 1) * stride),
                   targets_.rows.begin() + std::ptrdiff_t(std::uint64_t(rows[i]) * stride));
     }
+}
+
+std::uint32_t kernel_mating(Mating mating) {
+    switch (mating) {
+        case Mating::two_point: return kernel::MATING_TWO_POINT;
+        case Mating::uniform: return kernel::MATING_UNIFORM;
+        case Mating::blend: return kernel::MATING_BLEND;
+    }
+    throw InputError("unknown mating " + std::to_string(int(mating)));
 }
 
 std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes) {
@@ -91,7 +101,7 @@ void check_ga_parameters(const Batch& batch, const GaParameters& parameters) {
                          " populations given for a batch of " + std::to_string(batch.shape().populations));
     }
     for (const PopulationGaSettings& s : parameters.populations) {
-        if (s.mating > 2) throw InputError("GA parameters: unknown mating " + std::to_string(s.mating));
+        if (s.mating > Mating::blend) throw InputError("GA parameters: unknown mating " + std::to_string(int(s.mating)));
         if (!(s.blend_rate <= 1.0f)) throw InputError("GA parameters: blend rate above 1");
         const std::uint32_t transforms = batch.targets().transforms;
         if (std::uint64_t(s.gene_range_table) + transforms > parameters.gene_ranges.size()) {

@@ -20,9 +20,14 @@ class ThreadPool;
 enum class BackendChoice { cpu, vulkan, automatic };
 BackendChoice parse_backend_choice(const std::string& name);
 
+// How a pair's children take their parents' genes: two-point crossover, uniform crossover or blending (Eq. 3).
+enum class Mating { two_point, uniform, blend };
+// The kernels' constant for `mating` (kernels/ga.h: MATING_*), as a backend hands it to them.
+std::uint32_t kernel_mating(Mating mating);
+
 // How the kernels of kernels/ga.h treat one population.
 struct PopulationGaSettings {
-    std::uint32_t mating = 0;            // MATING_TWO_POINT, MATING_UNIFORM or MATING_BLEND
+    Mating mating = Mating::two_point;
     float blend_rate = -1.0f;            // b of Eq. 3; negative: b drawn uniformly in [0, 1) per gene
     std::uint32_t gene_range_table = 0;  // offset of its setting's ranges in GaParameters::gene_ranges
     std::uint32_t mutation_table = 0;    // offset of its setting's thresholds in GaParameters::mutation_skips

@@ -32,7 +32,7 @@ std::unique_ptr<pe::Batch> ready_batch(pe::Backend& backend) {
     parameters.seed = 7;
     parameters.mutation_skips = pe::mutation_skip_table(0.1, kShape.genes);
     parameters.gene_ranges.assign(6, 2.0f);
-    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({2, -1.0f, 0, 0, p});
+    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({pe::Mating::blend, -1.0f, 0, 0, p});
     backend.set_ga_parameters(*batch, parameters);
     return batch;
 }

@@ -38,7 +38,7 @@ Bred ready_batch(pe::Backend& backend) {
     parameters.seed = 7;
     parameters.mutation_skips = pe::mutation_skip_table(0.1, kShape.genes);
     parameters.gene_ranges.assign(6, 2.0f);
-    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({2, -1.0f, 0, 0, p});
+    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({pe::Mating::blend, -1.0f, 0, 0, p});
     backend.set_ga_parameters(*bred.batch, parameters);
     for (std::uint32_t p = 0; p < kShape.populations; ++p)
         for (std::uint32_t j = 0; j < 4; ++j) bred.children.push_back({p, 4 + j, j / 2, 2 + j / 2, j});

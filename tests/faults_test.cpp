@@ -146,7 +146,7 @@ TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
     pe::GaParameters parameters;
     parameters.seed = 1;
     parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
-    parameters.populations = {{0, -1.0f, 0, 0}};
+    parameters.populations = {{pe::Mating::two_point, -1.0f, 0, 0}};
     parameters.gene_ranges.assign(6, 1.0f);
     try {
         vulkan->set_ga_parameters(*batch, parameters);   // refused when the GA is set up, before any work

@@ -23,7 +23,7 @@ struct Family {
 };
 
 // Population of 4: father in slot 0, mother in slot 1, the two siblings bred into slots 2 and 3.
-Family breed_family(pe::Backend& backend, std::uint32_t mating, float blend_rate, double mutation_rate,
+Family breed_family(pe::Backend& backend, pe::Mating mating, float blend_rate, double mutation_rate,
                     std::uint64_t seed = 42, std::uint32_t generation = 1) {
     const pe::BatchShape shape{1, 4, kGenes};
     Family family;
@@ -64,7 +64,7 @@ TEST(GaKernels, TwoPointCrossoverSwapsOneSegmentBetweenSiblings) {
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
         for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-            Family family = breed_family(*backend, pe::kernel::MATING_TWO_POINT, 0.0f, 0.0, seed);
+            Family family = breed_family(*backend, pe::Mating::two_point, 0.0f, 0.0, seed);
             // The cut points the backend must have drawn from the first two words x, y of the pair's stream: two
             // distinct points of 1 .. G - 1, the second x's point moved on by 1 + y % (G - 2) places, cyclically.
             pe::kernel::Stream pair = pe::kernel::stream_begin(
@@ -100,7 +100,7 @@ TEST(GaKernels, TwoPointCrossoverOfShortChromosomes) {
             backend->write_genes(*batch, parents);
             pe::GaParameters parameters;
             parameters.seed = 5;
-            parameters.populations = {{pe::kernel::MATING_TWO_POINT, -1.0f, 0, 0}};
+            parameters.populations = {{pe::Mating::two_point, -1.0f, 0, 0}};
             parameters.mutation_skips = pe::mutation_skip_table(0.0, genes);
             parameters.gene_ranges = {1.0f};
             backend->set_ga_parameters(*batch, parameters);
@@ -120,18 +120,18 @@ TEST(GaKernels, TwoPointCrossoverOfShortChromosomes) {
 TEST(GaKernels, BlendAtZeroOneAndHalf) {
     for (auto& backend : both_backends()) {
         SCOPED_TRACE(backend->name());
-        Family at_zero = breed_family(*backend, pe::kernel::MATING_BLEND, 0.0f, 0.0);
+        Family at_zero = breed_family(*backend, pe::Mating::blend, 0.0f, 0.0);
         EXPECT_EQ(at_zero.child, kMother);   // b = 0: child = mother
         EXPECT_EQ(at_zero.sibling, kFather);
-        Family at_one = breed_family(*backend, pe::kernel::MATING_BLEND, 1.0f, 0.0);
+        Family at_one = breed_family(*backend, pe::Mating::blend, 1.0f, 0.0);
         EXPECT_EQ(at_one.child, kFather);
         EXPECT_EQ(at_one.sibling, kMother);
-        Family at_half = breed_family(*backend, pe::kernel::MATING_BLEND, 0.5f, 0.0);
+        Family at_half = breed_family(*backend, pe::Mating::blend, 0.5f, 0.0);
         for (std::uint32_t g = 0; g < kGenes; ++g) {
             EXPECT_FLOAT_EQ(at_half.child[g], (kFather[g] + kMother[g]) / 2);
             EXPECT_FLOAT_EQ(at_half.sibling[g], (kFather[g] + kMother[g]) / 2);
         }
-        Family per_gene = breed_family(*backend, pe::kernel::MATING_BLEND, -1.0f, 0.0);
+        Family per_gene = breed_family(*backend, pe::Mating::blend, -1.0f, 0.0);
         for (std::uint32_t g = 0; g < kGenes; ++g) {
             EXPECT_GE(per_gene.child[g], kFather[g]);
             EXPECT_LE(per_gene.child[g], kMother[g]);
@@ -145,7 +145,7 @@ TEST(GaKernels, UniformCrossoverTakesEachGeneFromOneParentAndTheSiblingTheOther)
         SCOPED_TRACE(backend->name());
         int from_mother = 0;
         for (std::uint64_t seed = 1; seed <= 40; ++seed) {
-            Family family = breed_family(*backend, pe::kernel::MATING_UNIFORM, 0.0f, 0.0, seed);
+            Family family = breed_family(*backend, pe::Mating::uniform, 0.0f, 0.0, seed);
             for (std::uint32_t g = 0; g < kGenes; ++g) {
                 const bool mother = family.child[g] == kMother[g];
                 EXPECT_TRUE(mother || family.child[g] == kFather[g]);
@@ -174,7 +174,7 @@ std::vector<float> children_of_equal_parents(pe::Backend& backend, const EqualPa
     backend.write_genes(*batch, std::vector<float>(shape.chromosome_count() * setup.genes, setup.parent_gene));
     pe::GaParameters parameters;
     parameters.seed = setup.seed;
-    parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
+    parameters.populations = {{pe::Mating::blend, -1.0f, 0, 0}};
     parameters.mutation_skips = pe::mutation_skip_table(setup.rate, setup.genes);
     parameters.gene_ranges = setup.ranges;
     parameters.gene_ranges.resize(setup.transforms, setup.ranges.back());
@@ -244,7 +244,7 @@ TEST(GaKernels, InitialGenesStayInTheirTransformsRange) {
         auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, transforms, 1, 9));
         pe::GaParameters parameters;
         parameters.seed = 4;
-        parameters.populations = {{pe::kernel::MATING_BLEND, -1.0f, 0, 0}};
+        parameters.populations = {{pe::Mating::blend, -1.0f, 0, 0}};
         parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
         parameters.gene_ranges = ranges;
         backend->set_ga_parameters(*batch, parameters);

@@ -77,7 +77,7 @@ cpu_lanes::PopulationView view_of(CpuBatch& batch, std::uint32_t population) {
 cpu_lanes::PopulationDraws draws_of(const CpuBatch& batch, std::uint32_t population, std::uint32_t generation) {
     const PopulationGaSettings& s = batch.ga.populations[population];
     const float skip_scale = mutation_skip_scale(batch.ga.mutation_skips[s.mutation_table]);
-    return {s.mating, s.blend_rate, s.random_stream, skip_scale, batch.ga.seed, generation};
+    return {kernel_mating(s.mating), s.blend_rate, s.random_stream, skip_scale, batch.ga.seed, generation};
 }
 
 // Runs of at most kCpuLanes consecutive items of one population: (population, first item, count).

@@ -177,7 +177,7 @@ void VulkanBackend::set_ga_parameters(Batch& batch, const GaParameters& paramete
     vb.ga = parameters;
     std::vector<std::uint32_t> settings;
     for (const PopulationGaSettings& s : parameters.populations) {
-        settings.insert(settings.end(), {s.mating, std::bit_cast<std::uint32_t>(s.blend_rate),
+        settings.insert(settings.end(), {kernel_mating(s.mating), std::bit_cast<std::uint32_t>(s.blend_rate),
                                          s.gene_range_table, s.mutation_table,
                                          s.random_stream,
                                          std::bit_cast<std::uint32_t>(

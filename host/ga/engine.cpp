@@ -15,15 +15,6 @@
 namespace pe::ga {
 namespace {
 
-std::uint32_t mating_code(Mating mating) {
-    switch (mating) {
-        case Mating::two_point: return kernel::MATING_TWO_POINT;
-        case Mating::uniform: return kernel::MATING_UNIFORM;
-        case Mating::blend: return kernel::MATING_BLEND;
-    }
-    return kernel::MATING_BLEND;
-}
-
 // The rank order as one integer per chromosome: the cost's bits made to ascend with it (negative costs
 // flipped whole, the others above them; -0 counted as +0, a NaN last), and the slot in the low word breaks ties
 // as rank() does.
@@ -293,7 +284,7 @@ void Engine::set_parameters(const std::vector<float>& gene_ranges) {
     parameters.mutation_skips = mutation_skip_table(config_.mutation_rate, batch_->shape().genes);
     parameters.gene_ranges = gene_ranges;
     for (std::uint32_t p = 0; p < batch_->shape().populations; ++p) {
-        parameters.populations.push_back({mating_code(setting_of(p).mating), config_.blend_rate, 0, 0, stream_of(p)});
+        parameters.populations.push_back({setting_of(p).mating, config_.blend_rate, 0, 0, stream_of(p)});
     }
     backend_.set_ga_parameters(*batch_, parameters);
 }

@@ -16,7 +16,7 @@ namespace pe::ga {
 
 struct Problem;
 
-enum class Mating { two_point, uniform, blend };
+using Mating = pe::Mating;
 Mating parse_mating(const std::string& name);
 std::string to_string(Mating mating);
 
