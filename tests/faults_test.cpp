@@ -158,7 +158,7 @@ TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
     }
 }
 
-// lavapipe cannot lose its device: the hook in vulkan/context.cpp reports VK_ERROR_DEVICE_LOST from every
+// lavapipe cannot lose its device: the hook in vulkan/sequence.cpp reports VK_ERROR_DEVICE_LOST from every
 // submission after the first N. The run stops with exit 4 and the message; its last checkpoint holds an even
 // generation (written every 2), and resuming from it ends exactly where the uninterrupted run ends.
 TEST_F(Faults, LostDeviceExitsFourAndKeepsTheLastCheckpoint) {
