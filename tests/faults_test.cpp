@@ -146,7 +146,7 @@ TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
     pe::GaParameters parameters;
     parameters.seed = 1;
     parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
-    parameters.populations = {{0, -1.0f, 0, 0}};
+    parameters.populations = {{pe::Mating::two_point, -1.0f, 0, 0}};
     parameters.gene_ranges.assign(6, 1.0f);
     try {
         vulkan->set_ga_parameters(*batch, parameters);   // refused when the GA is set up, before any work
@@ -158,7 +158,7 @@ TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
     }
 }
 
-// lavapipe cannot lose its device: the hook in vulkan/context.cpp reports VK_ERROR_DEVICE_LOST from every
+// lavapipe cannot lose its device: the hook in vulkan/sequence.cpp reports VK_ERROR_DEVICE_LOST from every
 // submission after the first N. The run stops with exit 4 and the message; its last checkpoint holds an even
 // generation (written every 2), and resuming from it ends exactly where the uninterrupted run ends.
 TEST_F(Faults, LostDeviceExitsFourAndKeepsTheLastCheckpoint) {
