@@ -76,7 +76,7 @@ configure_file(${BUNDLED_WALK_SOURCE}.in ${BUNDLED_WALK_SOURCE} COPYONLY)
 file(GLOB POPENGINE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/.*")
 list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/mpi/.*")   # optional: the MPI block below
-list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/backends/cpu_ga_lanes.cpp")   # the block below
+list(FILTER POPENGINE_HOST_SOURCES EXCLUDE REGEX ".*/host/backends/(cpu_ga_lanes|kernel_check).cpp")   # the block below
 add_library(popengine_lib STATIC ${POPENGINE_HOST_SOURCES} ${POPENGINE_SPIRV_SOURCES} ${BUNDLED_WALK_SOURCE})
 
 # The GA problems' kernels (cmake/popengine_problem.cmake): each compiled into SPIR-V and into the CPU backend's

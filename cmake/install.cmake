@@ -9,8 +9,10 @@
 #   include/popengine/kernels/    kernels/**/*.h: host/kernel_math.hpp includes them as "../kernels/x.h", relative
 #                                 to itself, so they sit beside the header root as in the source tree
 #   share/popengine/shaders/      shaders/*.comp, for the problems' SPIR-V
-#   share/popengine/backends/     host/backends/cpu_ga_lanes.cpp, for the problems' CPU lane builds
+#   share/popengine/backends/     host/backends/cpu_ga_lanes.cpp and kernel_check.cpp, for the problems' CPU lane
+#                                 builds and the check of their kernels before them
 #   lib/cmake/popengine/          the package config, its version file, the exported targets, popengine_problem.cmake
+#                                 and the glslang wrapper it runs (popengine_glslang.cmake)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -67,7 +69,8 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/kernels/ DESTINATION ${POPENGINE_INSTALL
         FILES_MATCHING PATTERN "*.h")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/shaders/ DESTINATION ${POPENGINE_INSTALL_DATA_DIR}/shaders
         FILES_MATCHING PATTERN "*.comp")
-install(FILES ${PROJECT_SOURCE_DIR}/host/backends/cpu_ga_lanes.cpp DESTINATION ${POPENGINE_INSTALL_DATA_DIR}/backends)
+install(FILES ${PROJECT_SOURCE_DIR}/host/backends/cpu_ga_lanes.cpp ${PROJECT_SOURCE_DIR}/host/backends/kernel_check.cpp
+        DESTINATION ${POPENGINE_INSTALL_DATA_DIR}/backends)
 
 install(EXPORT popengineTargets NAMESPACE popengine:: DESTINATION ${POPENGINE_INSTALL_CMAKE_DIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/popengineConfig.cmake.in
@@ -78,5 +81,5 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/popengineConfig.cmake.
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/popengineConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/popengineConfig.cmake ${PROJECT_BINARY_DIR}/popengineConfigVersion.cmake
-              ${PROJECT_SOURCE_DIR}/cmake/popengine_problem.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/popengine_problem.cmake ${PROJECT_SOURCE_DIR}/cmake/popengine_glslang.cmake
         DESTINATION ${POPENGINE_INSTALL_CMAKE_DIR})

@@ -6,7 +6,14 @@
 # problem and embedded, and the CPU backend's lane kernels (cpu_ga_lanes.cpp) compiled once per instruction set.
 # <target> gets the include folder of a generated header popengine_problems/<id>.hpp that declares
 #     const pe::ProblemKernels& pe::problems::<id>();
-# which a pe::ga::Problem (ga/problem.hpp) names as its kernels.
+# which a pe::ga::Problem (ga/problem.hpp) names as its kernels. docs/kernels.md says what a kernel may use.
+#
+# The kernel's mistakes come first: glslang and a C++ check of the kernel alone (backends/kernel_check.cpp, with
+# -fsyntax-only: well under a second) run before the lane builds, which take seconds each and would otherwise
+# report a mistake three times, in the GCC vector types' words.
+#
+# POPENGINE_HOST_LANES_ONLY (ON/OFF): build only the lane build this machine's CPU runs, not all three, while
+# developing a kernel. The program then runs only on CPUs with that instruction set.
 #
 # Reads: POPENGINE_KERNEL_DIR (kernels/), POPENGINE_SHADER_DIR (shaders/), POPENGINE_LANES_SOURCE
 # (host/backends/cpu_ga_lanes.cpp), POPENGINE_LANES_INCLUDE_DIR (where backends/cpu_ga_lanes.hpp resolves),
@@ -20,6 +27,31 @@ set(POPENGINE_LANE_ISAS
     "avx512|AVX-512|-mavx512f -mavx512bw -mavx512dq -mavx512vl -Wno-psabi"
     "avx2|AVX2|-mavx2 -mno-avx512f -Wno-psabi"
     "generic|x86-64|-mno-avx2 -mno-avx -mno-avx512f -Wno-psabi")
+option(POPENGINE_HOST_LANES_ONLY "Build only the CPU lane build this machine runs (faster kernel development)" OFF)
+set(POPENGINE_GLSLANG_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/popengine_glslang.cmake)
+
+# The lane builds to compile: all three, or with POPENGINE_HOST_LANES_ONLY the one host/backends/cpu_ga_dispatch.cpp
+# would pick here, known from what -march=native predefines.
+function(popengine_lane_isas out)
+  if(NOT POPENGINE_HOST_LANES_ONLY)
+    set(${out} ${POPENGINE_LANE_ISAS} PARENT_SCOPE)
+    return()
+  endif()
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -march=native -dM -E -x c++ /dev/null
+                  OUTPUT_VARIABLE macros RESULT_VARIABLE status)
+  if(NOT status EQUAL 0)
+    message(FATAL_ERROR "POPENGINE_HOST_LANES_ONLY: ${CMAKE_CXX_COMPILER} -march=native failed")
+  endif()
+  set(index 2)
+  if(macros MATCHES "__AVX512F__" AND macros MATCHES "__AVX512BW__" AND macros MATCHES "__AVX512DQ__"
+     AND macros MATCHES "__AVX512VL__")
+    set(index 0)
+  elseif(macros MATCHES "__AVX2__")
+    set(index 1)
+  endif()
+  list(GET POPENGINE_LANE_ISAS ${index} isa)
+  set(${out} "${isa}" PARENT_SCOPE)
+endfunction()
 
 # The library's own problems: a consumer's of the same name would replace them in its program (its definition of
 # pe::problems::<id>() is found before the library's).
@@ -77,28 +109,48 @@ function(popengine_add_problem target)
   file(RELATIVE_PATH kernel_from_wrapper ${dir}/kernel ${kernel})
   file(CONFIGURE OUTPUT ${dir}/kernel/popengine_problem.h CONTENT "#include \"${kernel_from_wrapper}\"\n")
 
+  # The GLSL and the C++ check first, as one target the lane builds wait for.
   set(spirv_headers)
   foreach(shader cost ga_init ga_breed)
     set(header ${dir}/${shader}.spv.h)
     add_custom_command(
       OUTPUT ${header}
-      COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.1 -I${dir}/kernel -I${POPENGINE_KERNEL_DIR}
-              --depfile ${header}.d --vn spirv_${shader} -o ${header} ${POPENGINE_SHADER_DIR}/${shader}.comp
-      DEPENDS ${POPENGINE_SHADER_DIR}/${shader}.comp ${kernel}
+      COMMAND ${CMAKE_COMMAND} -DGLSLANG=${GLSLANG_VALIDATOR} -DPROBLEM=${id}
+              "-DINCLUDES=${dir}/kernel|${POPENGINE_KERNEL_DIR}" -DSHADER=${POPENGINE_SHADER_DIR}/${shader}.comp
+              -DHEADER=${header} -DNAME=spirv_${shader} -P ${POPENGINE_GLSLANG_SCRIPT}
+      DEPENDS ${POPENGINE_SHADER_DIR}/${shader}.comp ${kernel} ${POPENGINE_GLSLANG_SCRIPT}
       DEPFILE ${header}.d
       COMMENT "glslang: ${shader}.comp with problem ${id} -> SPIR-V"
       VERBATIM)
     list(APPEND spirv_headers ${header})
   endforeach()
+  get_filename_component(backends_dir ${POPENGINE_LANES_SOURCE} DIRECTORY)
+  set(checked ${dir}/kernel_checked.stamp)
+  add_custom_command(
+    OUTPUT ${checked}
+    COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only ${POPENGINE_KERNEL_CXX_FLAGS} -Wno-unused-parameter
+            -I${dir}/kernel -I${POPENGINE_KERNEL_DIR} -MD -MF ${checked}.d -MT ${checked}
+            ${backends_dir}/kernel_check.cpp
+    COMMAND ${CMAKE_COMMAND} -E touch ${checked}
+    DEPENDS ${backends_dir}/kernel_check.cpp ${kernel}
+    DEPFILE ${checked}.d
+    COMMENT "Checking problem ${id}'s kernel (docs/kernels.md)"
+    VERBATIM)
+  add_custom_target(popengine_problem_${id}_checks DEPENDS ${spirv_headers} ${checked})
+  add_dependencies(${target} popengine_problem_${id}_checks)
 
-  foreach(isa ${POPENGINE_LANE_ISAS})
+  popengine_lane_isas(isas)
+  set(lane_namespaces)
+  foreach(isa ${isas})
     string(REPLACE "|" ";" isa "${isa}")
     list(GET isa 0 isa_namespace)
     list(GET isa 1 isa_name)
     list(GET isa 2 isa_flags)
     separate_arguments(isa_flags)
+    list(APPEND lane_namespaces ${isa_namespace})
     set(lanes popengine_problem_${id}_${isa_namespace})
     add_library(${lanes} OBJECT ${POPENGINE_LANES_SOURCE})
+    add_dependencies(${lanes} popengine_problem_${id}_checks)
     target_include_directories(${lanes} PRIVATE ${dir}/kernel ${POPENGINE_KERNEL_DIR} ${POPENGINE_LANES_INCLUDE_DIR})
     # A problem's kernel need not use every argument of problem_gene. A build without a build type would compile
     # the 16-lane kernels unoptimised, many times slower: -O2 then.
@@ -110,6 +162,19 @@ function(popengine_add_problem target)
                                               POSITION_INDEPENDENT_CODE ON)
     target_sources(${target} PRIVATE $<TARGET_OBJECTS:${lanes}>)
   endforeach()
+  # ProblemKernels::lanes in the order of POPENGINE_LANE_ISAS, null for a build not made.
+  set(lane_declarations)
+  set(lane_entries)
+  foreach(isa ${POPENGINE_LANE_ISAS})
+    string(REGEX REPLACE "\\|.*" "" isa_namespace "${isa}")
+    if(isa_namespace IN_LIST lane_namespaces)
+      string(APPEND lane_declarations "namespace ${isa_namespace} { extern const LaneKernels kernels; }\n")
+      list(APPEND lane_entries "&cpu_lanes::${id}::${isa_namespace}::kernels")
+    else()
+      list(APPEND lane_entries "nullptr")
+    endif()
+  endforeach()
+  list(JOIN lane_entries ", " lane_entries)
 
   # The problem's kernels as one object: its SPIR-V and its lane builds.
   set(source ${dir}/problem_${id}.cpp)
@@ -127,10 +192,7 @@ const ProblemKernels& ${id}();
 #include \"backends/cpu_ga_lanes.hpp\"
 #include \"popengine_problems/${id}.hpp\"
 namespace pe::cpu_lanes::${id} {
-namespace avx512 { extern const LaneKernels kernels; }
-namespace avx2 { extern const LaneKernels kernels; }
-namespace generic { extern const LaneKernels kernels; }
-}
+${lane_declarations}}
 namespace pe::problems {
 namespace {
 #include \"cost.spv.h\"
@@ -139,8 +201,7 @@ namespace {
 }
 const ProblemKernels& ${id}() {
     static const ProblemKernels kernels{\"${id}\", spirv_cost, spirv_ga_init, spirv_ga_breed,
-                                        {&cpu_lanes::${id}::avx512::kernels, &cpu_lanes::${id}::avx2::kernels,
-                                         &cpu_lanes::${id}::generic::kernels}};
+                                        {${lane_entries}}};
     return kernels;
 }
 }  // namespace pe::problems

@@ -66,3 +66,10 @@ if(NOT POPENGINE_SANITIZE)
   set_tests_properties(Install.ExampleBuildsAndRuns PROPERTIES TIMEOUT 600 COST 1000 RESOURCE_LOCK build_install
                        ENVIRONMENT "LP_NUM_THREADS=0")
 endif()
+
+# A kernel's usual mistakes fail its build, naming the fix, before its lane builds (kernel_mistakes_check.cmake):
+# each build stops in glslang or the -fsyntax-only check, so the test takes seconds.
+add_test(NAME Kernels.MistakesFailEarly COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/kernel_mistakes -DGENERATOR=${CMAKE_GENERATOR}
+         -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/kernel_mistakes_check.cmake)
+set_tests_properties(Kernels.MistakesFailEarly PROPERTIES TIMEOUT 300)

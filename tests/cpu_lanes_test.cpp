@@ -47,7 +47,8 @@ Family breed_with(const LaneKernels& kernels, bool walk, std::uint32_t mating, f
     return family;
 }
 
-// ProblemKernels::lanes holds the AVX-512, AVX2 and x86-64 builds, in that order.
+// ProblemKernels::lanes holds the AVX-512, AVX2 and x86-64 builds, in that order (null where
+// POPENGINE_HOST_LANES_ONLY did not build one).
 std::vector<const LaneKernels*> runnable_builds(const pe::ProblemKernels& problem) {
     std::vector<const LaneKernels*> builds{problem.lanes[2]};
     __builtin_cpu_init();
@@ -56,6 +57,7 @@ std::vector<const LaneKernels*> runnable_builds(const pe::ProblemKernels& proble
         __builtin_cpu_supports("avx512vl")) {
         builds.push_back(problem.lanes[0]);
     }
+    std::erase(builds, nullptr);
     return builds;
 }
 

@@ -1,6 +1,11 @@
 // Which build of the lane kernels this CPU runs, decided once.
 #include "backends/cpu_ga_lanes.hpp"
 
+#include <iterator>
+#include <string>
+
+#include "errors.hpp"
+
 namespace pe::cpu_lanes {
 
 namespace {
@@ -17,9 +22,15 @@ std::size_t widest_lane_build() {
 
 }  // namespace
 
+// A problem built with POPENGINE_HOST_LANES_ONLY has one build: the CPU may run it if it is no wider than the
+// widest this CPU has.
 const LaneKernels& lanes_for(const ProblemKernels& problem) {
-    static const std::size_t chosen = widest_lane_build();
-    return *problem.lanes[chosen];
+    static const std::size_t widest = widest_lane_build();
+    for (std::size_t build = widest; build < std::size(problem.lanes); ++build) {
+        if (problem.lanes[build]) return *problem.lanes[build];
+    }
+    throw InputError(std::string("problem '") + problem.name + "' was built (POPENGINE_HOST_LANES_ONLY) for an "
+                     "instruction set this CPU lacks: rebuild it without that option");
 }
 
 }  // namespace pe::cpu_lanes
