@@ -165,10 +165,15 @@ function(popengine_add_problem target)
   # ProblemKernels::lanes in the order of POPENGINE_LANE_ISAS, null for a build not made.
   set(lane_declarations)
   set(lane_entries)
+  set(data_length)
   foreach(isa ${POPENGINE_LANE_ISAS})
     string(REGEX REPLACE "\\|.*" "" isa_namespace "${isa}")
     if(isa_namespace IN_LIST lane_namespaces)
-      string(APPEND lane_declarations "namespace ${isa_namespace} { extern const LaneKernels kernels; }\n")
+      string(APPEND lane_declarations "namespace ${isa_namespace} {\nextern const LaneKernels kernels;\n"
+                                      "std::uint32_t data_length(std::uint32_t genes, std::uint32_t transforms);\n}\n")
+      if(NOT data_length)
+        set(data_length "&cpu_lanes::${id}::${isa_namespace}::data_length")
+      endif()
       list(APPEND lane_entries "&cpu_lanes::${id}::${isa_namespace}::kernels")
     else()
       list(APPEND lane_entries "nullptr")
@@ -201,7 +206,7 @@ namespace {
 }
 const ProblemKernels& ${id}() {
     static const ProblemKernels kernels{\"${id}\", spirv_cost, spirv_ga_init, spirv_ga_breed,
-                                        {${lane_entries}}};
+                                        {${lane_entries}}, ${data_length}};
     return kernels;
 }
 }  // namespace pe::problems

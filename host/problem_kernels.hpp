@@ -20,6 +20,9 @@ struct ProblemKernels {
     std::span<const std::uint32_t> breed;     // shaders/ga_breed.comp
     // The CPU backend's lane builds: AVX-512, AVX2, x86-64; cpu_lanes::lanes_for() picks one.
     const cpu_lanes::LaneKernels* lanes[3];
+    // The length of the data row the kernel reads for chromosomes of `genes` genes (its PROBLEM_DATA_LENGTH,
+    // docs/kernels.md); 0 where it reads none or does not say.
+    std::uint32_t (*data_length)(std::uint32_t genes, std::uint32_t transforms);
 };
 
 namespace problems {

@@ -164,6 +164,26 @@ TEST(Problems, ImpossibleProblemsAreRefusedByName) {
     EXPECT_THROW(pe::ga::run(*cpu, pe::ga::benchmark_problem("sphere", 4), config), pe::InputError);
 }
 
+// walk.h reads its T base values, then one original per gene (PROBLEM_DATA(T + i)): T + G values, 1 + G for a
+// ga::Problem (T = 1). A shorter row is refused naming both lengths; the benchmarks read none, so any row passes.
+TEST(Problems, ARowShorterThanTheKernelReadsIsRefused) {
+    pe::ga::Problem problem{&pe::problems::walk(), 6, 1.0f, std::vector<float>(6, 0.5f)};
+    try {
+        problem.validate();
+        ADD_FAILURE() << "a row of 6 for a kernel reading 7 passed";
+    } catch (const pe::InputError& error) {
+        const std::string message = error.what();
+        EXPECT_NE(message.find("of 7 values"), std::string::npos) << message;
+        EXPECT_NE(message.find("given 6"), std::string::npos) << message;
+    }
+    problem.data.push_back(0.5f);
+    EXPECT_NO_THROW(problem.validate());
+    for (const pe::ga::Benchmark& benchmark : pe::ga::benchmarks()) {
+        EXPECT_EQ(benchmark.kernels().data_length(5, 1), 0u) << benchmark.name;
+        EXPECT_NO_THROW(pe::ga::benchmark_problem(benchmark.name, 5).validate()) << benchmark.name;
+    }
+}
+
 // `popengine ga --problem rastrigin` prints the same table rows and writes the same results on both backends.
 TEST(Problems, TheCliPrintsTheSameRastriginTableOnBothBackends) {
     pe::test::TemporaryFolder folder("problem_cli");

@@ -5,6 +5,9 @@
 #ifndef CUSTOM_PROBLEM_SHIFTED_SPHERE_H
 #define CUSTOM_PROBLEM_SHIFTED_SPHERE_H
 
+// It reads one value of the data row per gene: the host refuses a shorter row.
+#define PROBLEM_DATA_LENGTH(genes, transforms) (genes)
+
 struct ProblemCost {
     lane_float sum;
 };

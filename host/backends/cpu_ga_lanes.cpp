@@ -360,4 +360,13 @@ void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint
 
 extern const LaneKernels kernels{POPENGINE_LANE_ISA_NAME, breed_pairs, prefetch_rows, initial_candidates, chromosome_costs};
 
+// ProblemKernels::data_length, evaluated here, where the problem's kernel is C++.
+std::uint32_t data_length(std::uint32_t genes, std::uint32_t transforms) {
+#ifdef PROBLEM_DATA_LENGTH
+    return PROBLEM_DATA_LENGTH(genes, transforms);
+#else
+    return static_cast<void>(genes), static_cast<void>(transforms), 0;
+#endif
+}
+
 }  // namespace pe::cpu_lanes::POPENGINE_PROBLEM::POPENGINE_LANE_ISA

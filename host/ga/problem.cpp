@@ -15,6 +15,11 @@ void Problem::validate() const {
     for (float value : data) {
         if (!std::isfinite(value)) throw InputError("ga: the problem's data holds a value that is not finite");
     }
+    const std::uint32_t reads = kernels->data_length(genes, 1);
+    if (data.size() < reads) {
+        throw InputError("ga: problem '" + std::string(kernels->name) + "' reads a data row of " + std::to_string(reads) +
+                         " values for G = " + std::to_string(genes) + ", given " + std::to_string(data.size()));
+    }
 }
 
 const std::vector<Benchmark>& benchmarks() {

@@ -16,7 +16,7 @@ struct Problem {
     std::uint32_t genes = 0;     // G
     float gene_range = 0;        // m: initial and mutated genes are uniform in [-m, m)
     // PROBLEM_DATA(i): one row every population reads; may be empty (the kernel then sees one 0). The kernel must
-    // read no further than the row: nothing can check what a kernel reads.
+    // read no further than the row; validate() refuses a row shorter than its PROBLEM_DATA_LENGTH says.
     std::vector<float> data;
     // Throws InputError naming the first impossible value.
     void validate() const;

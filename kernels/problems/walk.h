@@ -6,6 +6,8 @@
 #ifndef POPENGINE_KERNELS_PROBLEMS_WALK_H
 #define POPENGINE_KERNELS_PROBLEMS_WALK_H
 
+#define PROBLEM_DATA_LENGTH(genes, transforms) ((transforms) + (genes))
+
 const uint COST_MEAN_ABSOLUTE = 0u;
 const uint COST_ROOT_MEAN_SQUARE = 1u;
 
