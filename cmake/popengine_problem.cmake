@@ -97,19 +97,9 @@ function(popengine_check_problem target name kernel_path)
   endforeach()
 endfunction()
 
-function(popengine_add_problem target)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "" "NAME;KERNEL" "")
-  popengine_check_problem("${target}" "${arg_NAME}" "${arg_KERNEL}")
-  get_filename_component(kernel ${arg_KERNEL} ABSOLUTE)
-  set(id ${arg_NAME})
-  set(dir ${CMAKE_CURRENT_BINARY_DIR}/popengine_problem_${id})
-
-  # kernels/ga_ops.h includes "popengine_problem.h": this problem's is the one on its include path. The path
-  # inside is relative: glslang resolves includes from the including file's folder and takes no absolute path.
-  file(RELATIVE_PATH kernel_from_wrapper ${dir}/kernel ${kernel})
-  file(CONFIGURE OUTPUT ${dir}/kernel/popengine_problem.h CONTENT "#include \"${kernel_from_wrapper}\"\n")
-
-  # The GLSL and the C++ check first, as one target the lane builds wait for.
+# The GLSL and the C++ check of problem `id`'s kernel, as the target popengine_problem_<id>_checks, which the lane
+# builds wait for; sets `spirv_headers` to the SPIR-V headers.
+function(popengine_problem_checks target id dir kernel)
   set(spirv_headers)
   foreach(shader cost ga_init ga_breed)
     set(header ${dir}/${shader}.spv.h)
@@ -138,7 +128,12 @@ function(popengine_add_problem target)
     VERBATIM)
   add_custom_target(popengine_problem_${id}_checks DEPENDS ${spirv_headers} ${checked})
   add_dependencies(${target} popengine_problem_${id}_checks)
+  set(spirv_headers ${spirv_headers} PARENT_SCOPE)
+endfunction()
 
+# The lane builds of problem `id`, compiled into `target` once the checks pass; sets `lane_namespaces` to the
+# instruction sets built.
+function(popengine_problem_lanes target id dir)
   popengine_lane_isas(isas)
   set(lane_namespaces)
   foreach(isa ${isas})
@@ -162,7 +157,12 @@ function(popengine_add_problem target)
                                               POSITION_INDEPENDENT_CODE ON)
     target_sources(${target} PRIVATE $<TARGET_OBJECTS:${lanes}>)
   endforeach()
-  # ProblemKernels::lanes in the order of POPENGINE_LANE_ISAS, null for a build not made.
+  set(lane_namespaces ${lane_namespaces} PARENT_SCOPE)
+endfunction()
+
+# ProblemKernels::lanes in the order of POPENGINE_LANE_ISAS, null for a build not made: sets `lane_declarations`,
+# `lane_entries` and `data_length` for the generated source.
+function(popengine_problem_entries id lane_namespaces)
   set(lane_declarations)
   set(lane_entries)
   set(data_length)
@@ -180,6 +180,26 @@ function(popengine_add_problem target)
     endif()
   endforeach()
   list(JOIN lane_entries ", " lane_entries)
+  set(lane_declarations "${lane_declarations}" PARENT_SCOPE)
+  set(lane_entries "${lane_entries}" PARENT_SCOPE)
+  set(data_length "${data_length}" PARENT_SCOPE)
+endfunction()
+
+function(popengine_add_problem target)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "NAME;KERNEL" "")
+  popengine_check_problem("${target}" "${arg_NAME}" "${arg_KERNEL}")
+  get_filename_component(kernel ${arg_KERNEL} ABSOLUTE)
+  set(id ${arg_NAME})
+  set(dir ${CMAKE_CURRENT_BINARY_DIR}/popengine_problem_${id})
+
+  # kernels/ga_ops.h includes "popengine_problem.h": this problem's is the one on its include path. The path
+  # inside is relative: glslang resolves includes from the including file's folder and takes no absolute path.
+  file(RELATIVE_PATH kernel_from_wrapper ${dir}/kernel ${kernel})
+  file(CONFIGURE OUTPUT ${dir}/kernel/popengine_problem.h CONTENT "#include \"${kernel_from_wrapper}\"\n")
+
+  popengine_problem_checks(${target} ${id} ${dir} ${kernel})
+  popengine_problem_lanes(${target} ${id} ${dir})
+  popengine_problem_entries(${id} "${lane_namespaces}")
 
   # The problem's kernels as one object: its SPIR-V and its lane builds.
   set(source ${dir}/problem_${id}.cpp)
