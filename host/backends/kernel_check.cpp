@@ -29,10 +29,6 @@ constexpr void no_double() {
 
 struct lane_float {
     lane_float operator-() const;
-    lane_float& operator+=(lane_float);
-    lane_float& operator-=(lane_float);
-    lane_float& operator*=(lane_float);
-    lane_float& operator/=(lane_float);
 };
 
 struct lane_mask {
@@ -50,9 +46,8 @@ lane_mask operator&&(lane_mask, lane_mask);
 lane_mask operator||(lane_mask, lane_mask);
 
 struct lane_uint {
+    lane_uint operator-() const;
     lane_uint operator~() const;
-    lane_uint& operator+=(lane_uint);
-    lane_uint& operator-=(lane_uint);
 };
 
 // lane OP lane, lane OP scalar and scalar OP lane, as GCC's vectors take them (a scalar joins every lane).
@@ -68,32 +63,42 @@ struct lane_uint {
         no_double<S>();                                         \
         return Result{};                                        \
     }
-KERNEL_CHECK_BINARY(lane_float, lane_float, +)
-KERNEL_CHECK_BINARY(lane_float, lane_float, -)
-KERNEL_CHECK_BINARY(lane_float, lane_float, *)
-KERNEL_CHECK_BINARY(lane_float, lane_float, /)
+// lane OP= lane and lane OP= scalar, for the arithmetic operators (Result is then Lane).
+#define KERNEL_CHECK_ARITHMETIC(Lane, op)                       \
+    KERNEL_CHECK_BINARY(Lane, Lane, op)                         \
+    Lane& operator op##=(Lane&, Lane);                          \
+    template <Scalar S>                                         \
+    Lane& operator op##=(Lane& lane, S) {                       \
+        no_double<S>();                                         \
+        return lane;                                            \
+    }
+KERNEL_CHECK_ARITHMETIC(lane_float, +)
+KERNEL_CHECK_ARITHMETIC(lane_float, -)
+KERNEL_CHECK_ARITHMETIC(lane_float, *)
+KERNEL_CHECK_ARITHMETIC(lane_float, /)
 KERNEL_CHECK_BINARY(lane_float, lane_mask, <)
 KERNEL_CHECK_BINARY(lane_float, lane_mask, >)
 KERNEL_CHECK_BINARY(lane_float, lane_mask, <=)
 KERNEL_CHECK_BINARY(lane_float, lane_mask, >=)
 KERNEL_CHECK_BINARY(lane_float, lane_mask, ==)
 KERNEL_CHECK_BINARY(lane_float, lane_mask, !=)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, +)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, -)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, *)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, /)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, %)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, &)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, |)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, ^)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, <<)
-KERNEL_CHECK_BINARY(lane_uint, lane_uint, >>)
+KERNEL_CHECK_ARITHMETIC(lane_uint, +)
+KERNEL_CHECK_ARITHMETIC(lane_uint, -)
+KERNEL_CHECK_ARITHMETIC(lane_uint, *)
+KERNEL_CHECK_ARITHMETIC(lane_uint, /)
+KERNEL_CHECK_ARITHMETIC(lane_uint, %)
+KERNEL_CHECK_ARITHMETIC(lane_uint, &)
+KERNEL_CHECK_ARITHMETIC(lane_uint, |)
+KERNEL_CHECK_ARITHMETIC(lane_uint, ^)
+KERNEL_CHECK_ARITHMETIC(lane_uint, <<)
+KERNEL_CHECK_ARITHMETIC(lane_uint, >>)
 KERNEL_CHECK_BINARY(lane_uint, lane_mask, <)
 KERNEL_CHECK_BINARY(lane_uint, lane_mask, >)
 KERNEL_CHECK_BINARY(lane_uint, lane_mask, <=)
 KERNEL_CHECK_BINARY(lane_uint, lane_mask, >=)
 KERNEL_CHECK_BINARY(lane_uint, lane_mask, ==)
 KERNEL_CHECK_BINARY(lane_uint, lane_mask, !=)
+#undef KERNEL_CHECK_ARITHMETIC
 #undef KERNEL_CHECK_BINARY
 
 // kernels/lanes.h's vocabulary, as the lane builds (cpu_ga_lanes.cpp) define it.
