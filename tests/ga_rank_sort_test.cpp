@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "ga/rank_sort.hpp"
+#include "ga/ranking.hpp"
 
 namespace {
 

@@ -1,15 +1,12 @@
 #include "ga/engine.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <cstring>
-#include <functional>
-#include <numeric>
 #include <tuple>
 
 #include "errors.hpp"
-#include "ga/rank_sort.hpp"
+#include "ga/ranking.hpp"
 #include "ga/run_size.hpp"
+#include "ga/walk.hpp"
 #include "thread_pool.hpp"
 
 namespace pe::ga {
@@ -24,75 +21,6 @@ std::uint32_t mating_code(Mating mating) {
     return kernel::MATING_BLEND;
 }
 
-// The rank order as one integer per chromosome: the cost's bits made to ascend with it (negative costs
-// flipped whole, the others above them; -0 counted as +0, a NaN last), and the slot in the low word breaks ties
-// as rank() does.
-std::uint64_t rank_key(float cost, std::uint32_t slot) {
-    std::uint32_t bits;
-    std::memcpy(&bits, &cost, sizeof(bits));
-    if (bits == 0x80000000u) bits = 0;
-    bits = std::isnan(cost) ? 0xFFFFFFFFu : (bits & 0x80000000u) ? ~bits : bits | 0x80000000u;
-    return std::uint64_t(bits) << 32 | slot;
-}
-
-// Sorts in parts on every thread of `pool` (where given and worth it), then merges the parts.
-void sort_keys(std::vector<std::uint64_t>& keys, ThreadPool* pool) {
-    const std::size_t parts = pool ? pool->size() : 1;
-    if (parts < 2 || keys.size() < 65536) {
-        radix_sort(keys.data(), keys.data() + keys.size());
-        return;
-    }
-    std::vector<std::size_t> bounds(parts + 1);
-    for (std::size_t i = 0; i <= parts; ++i) bounds[i] = keys.size() * i / parts;
-    pool->parallel_for(parts, [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t i = begin; i < end; ++i) radix_sort(keys.data() + bounds[i], keys.data() + bounds[i + 1]);
-    });
-    for (std::size_t width = 1; width < parts; width *= 2) {
-        for (std::size_t i = 0; i + width < parts; i += 2 * width) {
-            std::inplace_merge(keys.begin() + bounds[i], keys.begin() + bounds[i + width],
-                               keys.begin() + bounds[std::min(i + 2 * width, parts)]);
-        }
-    }
-}
-
-// Sorts best first; ties broken by slot so that both backends, and every run, order alike.
-void rank(PopulationState& state, ThreadPool* pool) {
-    std::vector<std::uint64_t> keys(state.order.size());
-    for (std::uint32_t slot = 0; slot < keys.size(); ++slot) keys[slot] = rank_key(state.costs[slot], slot);
-    sort_keys(keys, pool);
-    std::transform(keys.begin(), keys.end(), state.order.begin(), [](std::uint64_t key) { return std::uint32_t(key); });
-}
-
-// Runs work(p, pool) for every population: populations spread over the threads, or, where they are fewer than
-// the threads, one after another with the threads handed to each.
-void for_each_population(ThreadPool& threads, std::size_t count, const std::function<void(std::size_t, ThreadPool*)>& work) {
-    if (count < threads.size()) {
-        for (std::size_t p = 0; p < count; ++p) work(p, &threads);
-        return;
-    }
-    threads.parallel_for(count, [&](std::uint64_t begin, std::uint64_t end) {
-        for (std::uint64_t p = begin; p < end; ++p) work(p, nullptr);
-    });
-}
-
-// rank() after a generation, cheaper: only the dropped slots took new costs, so the survivors keep their order,
-// the children are sorted among themselves and merged in, giving the same order as sorting all.
-void rank_children(PopulationState& state, std::uint32_t kept, ThreadPool* pool) {
-    const auto survivors_end = state.order.begin() + kept;
-    std::vector<std::uint64_t> children(state.order.size() - kept);
-    std::transform(survivors_end, state.order.end(), children.begin(),
-                   [&](std::uint32_t slot) { return rank_key(state.costs[slot], slot); });
-    sort_keys(children, pool);
-    std::vector<std::uint32_t> survivors(state.order.begin(), survivors_end);
-    auto child = children.begin();
-    auto survivor = survivors.begin();
-    for (std::uint32_t& slot : state.order) {
-        const bool take_child = survivor == survivors.end() ||
-                                (child != children.end() && *child < rank_key(state.costs[*survivor], *survivor));
-        slot = take_child ? std::uint32_t(*child++) : *survivor++;
-    }
-}
-
 // The curve's entry g is generation g's best: a population re-costed after it stopped (learned chaining) holds
 // its last best through the generations it sat out.
 void record_best(PopulationState& state, const Config& config, std::uint32_t generation) {
@@ -104,99 +32,24 @@ void record_best(PopulationState& state, const Config& config, std::uint32_t gen
     state.running = still_running(state.result, config);
 }
 
-// Each problem's (setting, trial, cluster) best island by its current costs: the population that stands for it
-// in the results and in learned chaining.
-std::vector<std::uint32_t> best_islands(const std::vector<PopulationState>& states, std::uint32_t islands) {
-    // In rank order, so a NaN best never wins.
-    const auto best_of = [&](std::uint32_t p) { return rank_key(states[p].costs[states[p].order[0]], 0) >> 32; };
-    std::vector<std::uint32_t> best;
-    for (std::uint32_t first = 0; first < states.size(); first += islands) {
-        std::uint32_t chosen = first;
-        for (std::uint32_t p = first + 1; p < first + islands; ++p) {
-            if (best_of(p) < best_of(chosen)) chosen = p;
-        }
-        best.push_back(chosen);
-    }
-    return best;
-}
-
-// The best chromosome of every problem's best island, [problem][gene].
-std::vector<float> best_chromosomes(Backend& backend, const Batch& batch, const std::vector<PopulationState>& states,
-                                    std::uint32_t islands) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> best;
-    for (std::uint32_t p : best_islands(states, islands)) best.push_back({p, states[p].order[0]});
-    return backend.read_chromosomes(batch, best);
-}
-
-// The learnt motion of every run from its problems' best chromosomes, and its mean absolute error: the
-// increments summed from the start pose, cluster after cluster.
-struct LearntMotions {
-    std::vector<motion::Reference> motions;
-    std::vector<float> errors;
-};
-
-LearntMotions learnt_motions(const motion::Reference& reference, const std::vector<float>& genes,
-                             std::uint32_t clusters, std::uint32_t g_count) {
-    const std::uint32_t t_count = reference.transforms();
-    const auto runs = std::uint32_t(genes.size() / (std::size_t(clusters) * g_count));
-    LearntMotions learnt{std::vector<motion::Reference>(runs, reference), std::vector<float>(runs, 0.0f)};
-    for (std::uint32_t run = 0; run < runs; ++run) {
-        std::vector<float> pose = reference.start;
-        for (std::uint32_t k = 0; k < clusters; ++k) {
-            const float* chromosome = genes.data() + std::size_t(run * clusters + k) * g_count;
-            for (std::uint32_t g = 0; g < g_count; ++g) {
-                const std::uint32_t t = g % t_count;
-                pose[t] += chromosome[g];
-                learnt.motions[run].values[std::size_t(k + g / t_count) * t_count + t] = pose[t];
-            }
-        }
-        double error = 0;
-        for (std::size_t i = 0; i < reference.values.size(); ++i) {
-            error += std::abs(learnt.motions[run].values[i] - reference.values[i]);
-        }
-        learnt.errors[run] = float(error / double(reference.values.size()));
-    }
-    return learnt;
-}
-
-// The best N of oversample x N candidates of every population: chosen[p * N + c] names slot c's candidate.
-std::vector<std::uint32_t> choose_initial_candidates(Backend& backend, Batch& batch, std::uint32_t oversample) {
-    const BatchShape& shape = batch.shape();
-    const std::uint32_t n = shape.chromosomes;
-    std::vector<float> round_costs(shape.chromosome_count());
-    std::vector<std::vector<std::uint64_t>> candidates(shape.populations);   // rank keys of (cost, candidate)
-    for (std::uint32_t round = 0; round < oversample; ++round) {
-        backend.score_initial_candidates(batch, round, round_costs);
-        for (std::uint32_t p = 0; p < shape.populations; ++p)
-            for (std::uint32_t c = 0; c < n; ++c) candidates[p].push_back(rank_key(round_costs[std::size_t(p) * n + c], round * n + c));
-    }
-    std::vector<std::uint32_t> chosen(shape.chromosome_count());
-    for_each_population(backend.threads(), shape.populations, [&](std::size_t p, ThreadPool* pool) {
-        std::vector<std::uint64_t>& keys = candidates[p];
-        std::nth_element(keys.begin(), keys.begin() + n, keys.end());
-        keys.resize(n);
-        sort_keys(keys, pool);
-        for (std::uint32_t c = 0; c < n; ++c) chosen[p * n + c] = std::uint32_t(keys[c]);
-    });
-    return chosen;
-}
-
 // A child record as the device receives it; its cost comes back as 4 bytes.
 constexpr std::uint64_t kChildRecordBytes = 16;
 
-// Per transformation, the largest |increment| of its channel: the range m_t of its initial and mutated genes, so
-// that translations (file units) and rotations (degrees) each mutate on their own scale. A channel that does not
-// move takes the largest of all.
-std::vector<float> gene_ranges_of(const motion::Reference& reference) {
-    if (reference.frames == 0 || reference.transforms() == 0) throw InputError("ga: the reference has no frames");
-    const float largest = reference.largest_increment();
-    if (!(largest > 0.0f)) throw InputError("ga: the reference does not move (its largest increment is 0)");
-    std::vector<float> ranges;
-    for (std::uint32_t t = 0; t < reference.transforms(); ++t) {
-        const float range = reference.largest_increment(t);
-        ranges.push_back(range > 0.0f ? range : largest);
-    }
-    return ranges;
+Definition definition_of(const Backend& backend, const Problem& problem, const Config& config) {
+    config.validate();
+    problem.validate();
+    check_problem_fits(backend, problem, config);
+    if (config.follow_motion_error) throw InputError("ga: following the motion error needs the walk, not a problem");
+    Definition definition{{}, 1, {problem.gene_range}, fingerprint(config, problem), nullptr};
+    Targets& targets = definition.targets;
+    targets.problem = problem.kernels;
+    targets.transforms = 1;
+    targets.genes = problem.genes;
+    // A storage buffer is never empty: a problem without data still gets one row of one float.
+    targets.rows = problem.data.empty() ? std::vector<float>{0.0f} : problem.data;
+    targets.row_floats = std::uint32_t(targets.rows.size());
+    targets.row_of_population.assign(std::size_t(config.settings.size()) * config.trials * config.local_islands(), 0);
+    return definition;
 }
 
 }  // namespace
@@ -209,68 +62,28 @@ struct Engine::MigrationPlan {
     std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals;  // (problem, arrival) from other processes
 };
 
-// What the engine runs on: the batch's targets and what follows from the problem.
-struct Engine::Definition {
-    std::optional<motion::Reference> reference;   // the walk's
-    Targets targets;
-    std::uint32_t clusters = 1;                   // populations of a run
-    std::vector<float> gene_ranges;               // per transformation (Targets::transforms)
-    std::uint64_t fingerprint = 0;
-};
-
-Engine::Definition Engine::walk(const Backend& backend, const motion::Reference& reference, const Config& config) {
-    config.validate();
-    check_walk_fits(backend, reference, config);
-    Definition walk{reference, {}, config.layout == Layout::clustered ? reference.frames : 1, gene_ranges_of(reference),
-                    fingerprint(config, reference)};
-    walk.targets = targets_for(reference, config.layout, config.cost, std::uint32_t(config.settings.size() * config.trials),
-                               config.local_islands(), config.chaining);
-    return walk;
-}
-
-Engine::Definition Engine::definition_of(const Backend& backend, const Problem& problem, const Config& config) {
-    config.validate();
-    problem.validate();
-    check_problem_fits(backend, problem, config);
-    if (config.follow_motion_error) throw InputError("ga: following the motion error needs the walk, not a problem");
-    Definition definition{std::nullopt, {}, 1, {problem.gene_range}, fingerprint(config, problem)};
-    Targets& targets = definition.targets;
-    targets.problem = problem.kernels;
-    targets.transforms = 1;
-    targets.genes = problem.genes;
-    // A storage buffer is never empty: a problem without data still gets one row of one float.
-    targets.rows = problem.data.empty() ? std::vector<float>{0.0f} : problem.data;
-    targets.row_floats = std::uint32_t(targets.rows.size());
-    targets.row_of_population.assign(std::size_t(config.settings.size()) * config.trials * config.local_islands(), 0);
-    return definition;
-}
-
 Engine::Engine(Backend& backend, const motion::Reference& reference, const Config& config)
-    : Engine(backend, config, walk(backend, reference, config)) {}
+    : Engine(backend, config, walk_definition(backend, reference, config)) {}
 
 Engine::Engine(Backend& backend, const Problem& problem, const Config& config)
     : Engine(backend, config, definition_of(backend, problem, config)) {}
 
 Engine::Engine(Backend& backend, const Config& config, Definition definition)
-    : backend_(backend), reference_(std::move(definition.reference)), config_(config),
-      started_(std::chrono::steady_clock::now()) {
+    : backend_(backend), hook_(std::move(definition.hook)), config_(config), started_(std::chrono::steady_clock::now()) {
     runs_ = std::uint32_t(config_.settings.size() * config_.trials);
     clusters_ = definition.clusters;
     islands_ = config_.local_islands();
     first_island_ = config_.exchange ? config_.exchange->rank() * islands_ : 0;
     fingerprint_ = definition.fingerprint;
-    chains_learned_ = reference_ && config_.layout == Layout::clustered && config_.chaining == Chaining::learned;
     const BatchShape shape{runs_ * clusters_ * islands_, config_.population, definition.targets.genes};
     Checkpoint resumed;
     if (!config_.resume_from.empty()) {
         resumed = read_checkpoint(config_.resume_from);
-        // Learned chaining stores one base (T = G values) per cluster of every run.
-        check_resumable(resumed, config_, fingerprint_, shape, runs_, chains_learned_ ? std::size_t(runs_) * clusters_ * shape.genes : 0);
+        check_resumable(resumed, config_, fingerprint_, shape, runs_, hook_ ? hook_->stored_bases() : 0);
     }
     batch_ = backend_.create_batch(shape, std::move(definition.targets));
     set_parameters(definition.gene_ranges);
     totals_.backend = backend_.name();
-    motion_error_curves_.resize(runs_);
     if (config_.resume_from.empty()) {
         start();
     } else {
@@ -311,17 +124,14 @@ void Engine::start() {
         states_[p].order.resize(n);
         rank(states_[p], pool);
     });
-    std::vector<float> best;
-    chain(best);
+    if (hook_) after_ranking();
     for (PopulationState& state : states_) record_best(state, config_, 0);
-    follow_motion(best);
 }
 
 void Engine::resume(Checkpoint checkpoint) {
     backend_.write_genes(*batch_, checkpoint.genes);
     states_ = std::move(checkpoint.populations);
     for (PopulationState& state : states_) state.running = still_running(state.result, config_);
-    motion_error_curves_ = std::move(checkpoint.motion_error_curves);
     totals_.evaluations = checkpoint.evaluations;
     totals_.bytes_to_backend = checkpoint.bytes_to_backend;
     totals_.bytes_from_backend = checkpoint.bytes_from_backend;
@@ -329,7 +139,10 @@ void Engine::resume(Checkpoint checkpoint) {
     totals_.migrants_sent = checkpoint.migrants_sent;
     totals_.migrants_received = checkpoint.migrants_received;
     generation_ = checkpoint.generation;
-    if (chains_learned_) restore_bases(checkpoint.bases);
+    if (hook_) {
+        Populations populations = view();
+        hook_->restore(populations, checkpoint);
+    }
 }
 
 std::uint32_t Engine::running() const {
@@ -354,11 +167,9 @@ void Engine::step() {
     breed(running);
     const bool migrating = config_.islands.neighbours() > 0 && config_.islands.islands > 1;
     if (migrating && generation_ % config_.islands.period == 0) migrate();
-    std::vector<float> best;
-    std::vector<bool> changed = chain(best);
+    std::vector<bool> changed = hook_ ? after_ranking() : std::vector<bool>(states_.size(), false);
     for (std::uint32_t p : running) changed[p] = true;
     record_best_of(changed);
-    follow_motion(best);
     if (checkpoint_due()) checkpoint(config_.checkpoint_path);
 }
 
@@ -530,114 +341,22 @@ void Engine::receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::A
     totals_.migrants_received += landing.size();
 }
 
+Populations Engine::view() {
+    return {backend_, *batch_, states_, islands_, totals_};
+}
+
+// The problem's hook once the populations are ranked; returns the populations it re-costed.
+std::vector<bool> Engine::after_ranking() {
+    Populations populations = view();
+    return hook_->after_ranking(populations);
+}
+
 // The populations marked in `changed` record their best cost of this generation and are judged against AC.
 void Engine::record_best_of(const std::vector<bool>& changed) {
     for (std::uint32_t p = 0; p < states_.size(); ++p)
         if (changed[p]) record_best(states_[p], config_, generation_);
 }
 
-// Learned chaining (engine.hpp's chain()): moves the bases to the chained best pose, re-costs the populations
-// whose base moved on the backend and re-ranks them, until no base moves (at most clusters + 1 passes). Each
-// pass moves best chromosomes (problems x G floats) and the re-costed populations' costs (N floats each) to the
-// host and the moved rows (T + G floats and an index each) to the backend. Returns the populations that were
-// re-costed, and in `best` the best chromosomes the bases were chained from (empty where it did not chain).
-std::vector<bool> Engine::chain(std::vector<float>& best) {
-    std::vector<bool> recosted(states_.size(), false);
-    best.clear();
-    if (!chains_learned_) return recosted;
-    const std::uint32_t n = config_.population;
-    const Targets& targets = batch_->targets();
-    for (std::uint32_t pass = 0; pass <= clusters_; ++pass) {
-        best = best_chromosomes(backend_, *batch_, states_, islands_);
-        totals_.bytes_from_backend += std::uint64_t(runs_) * clusters_ * batch_->shape().genes * 4;
-        const std::vector<std::uint32_t> moved = move_bases(best);
-        if (moved.empty()) break;
-        best.clear();   // the re-sort below may change them
-        totals_.bytes_to_backend += moved.size() * (std::uint64_t(targets.row_stride()) + 1) * 4;
-        std::vector<bool> row_moved(targets.row_count(), false);
-        for (std::uint32_t row : moved) row_moved[row] = true;
-        std::vector<std::uint32_t> affected;
-        for (std::uint32_t p = 0; p < states_.size(); ++p)
-            if (row_moved[targets.row_of_population[p]]) affected.push_back(p);
-        std::vector<float> costs(affected.size() * std::size_t(n));
-        backend_.evaluate_populations(*batch_, affected, costs);
-        totals_.evaluations += costs.size();
-        totals_.bytes_from_backend += costs.size() * 4;
-        for_each_population(backend_.threads(), affected.size(), [&](std::size_t i, ThreadPool* pool) {
-            PopulationState& state = states_[affected[i]];
-            std::copy_n(costs.begin() + std::ptrdiff_t(i) * n, n, state.costs.begin());
-            rank(state, pool);
-        });
-        for (std::uint32_t p : affected) recosted[p] = true;
-    }
-    return recosted;
-}
-
-// Sets every run's cluster bases (row run x clusters + k) to the start pose plus the best increments of its
-// clusters 0 .. k - 1 (`best`, [row][gene]), summed as learnt_motions sums them; returns the rows that changed
-// (bit for bit).
-std::vector<std::uint32_t> Engine::move_bases(const std::vector<float>& best) {
-    const Targets& targets = batch_->targets();
-    const std::uint32_t t_count = targets.transforms;
-    const std::uint32_t stride = targets.row_stride();
-    std::vector<std::uint32_t> moved;
-    std::vector<float> poses;
-    for (std::uint32_t run = 0; run < runs_; ++run) {
-        std::vector<float> pose = reference_->start;
-        for (std::uint32_t k = 0; k < clusters_; ++k) {
-            const std::uint32_t row = run * clusters_ + k;
-            const float* current = targets.rows.data() + std::size_t(row) * stride;
-            if (std::memcmp(current, pose.data(), t_count * sizeof(float)) != 0) {
-                moved.push_back(row);
-                poses.insert(poses.end(), pose.begin(), pose.end());
-            }
-            const float* chromosome = best.data() + std::size_t(row) * t_count;   // clustered: G = T
-            for (std::uint32_t t = 0; t < t_count; ++t) pose[t] += chromosome[t];
-        }
-    }
-    if (!moved.empty()) set_bases(moved, poses);
-    return moved;
-}
-
-// The named rows' bases set to `poses` ([i][transform]), on the host and the backend; their originals stay.
-void Engine::set_bases(const std::vector<std::uint32_t>& rows, const std::vector<float>& poses) {
-    const Targets& targets = batch_->targets();
-    const std::uint32_t t_count = targets.transforms;
-    std::vector<float> values;
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-        const float* current = targets.rows.data() + std::size_t(rows[i]) * targets.row_stride();
-        values.insert(values.end(), poses.begin() + std::ptrdiff_t(i * t_count), poses.begin() + std::ptrdiff_t((i + 1) * t_count));
-        values.insert(values.end(), current + t_count, current + targets.row_stride());
-    }
-    backend_.set_target_rows(*batch_, rows, values);
-}
-
-// Learned chaining: every cluster's base, [row][transform], as the backend's targets hold it.
-std::vector<float> Engine::bases() const {
-    const Targets& targets = batch_->targets();
-    std::vector<float> bases;
-    for (std::uint64_t row = 0; row < targets.row_count(); ++row) {
-        const auto first = targets.rows.begin() + std::ptrdiff_t(row * targets.row_stride());
-        bases.insert(bases.end(), first, first + targets.transforms);
-    }
-    return bases;
-}
-
-// Puts a checkpoint's bases back, every row's originals kept.
-void Engine::restore_bases(const std::vector<float>& bases) {
-    std::vector<std::uint32_t> rows(batch_->targets().row_count());
-    std::iota(rows.begin(), rows.end(), 0u);
-    set_bases(rows, bases);
-}
-
-// `best`: the current best chromosomes where chain() already downloaded them, else empty.
-void Engine::follow_motion(const std::vector<float>& best) {
-    if (!config_.follow_motion_error) return;
-    const LearntMotions learnt = learnt_motions(
-        *reference_, best.empty() ? best_chromosomes(backend_, *batch_, states_, islands_) : best, clusters_,
-        batch_->shape().genes);
-    for (std::uint32_t r = 0; r < runs_; ++r) motion_error_curves_[r].push_back(learnt.errors[r]);
-}
 
 bool Engine::checkpoint_due() const {
     if (config_.checkpoint_path.empty()) return false;
@@ -645,10 +364,11 @@ bool Engine::checkpoint_due() const {
 }
 
 void Engine::checkpoint(const std::string& path) const {
-    const Checkpoint state{fingerprint_, generation_, batch_->shape(), states_, motion_error_curves_,
-                           totals_.evaluations, totals_.bytes_to_backend, totals_.bytes_from_backend,
-                           totals_.migrants_moved, totals_.migrants_sent, totals_.migrants_received,
-                           backend_.read_genes(*batch_), chains_learned_ ? bases() : std::vector<float>{}};
+    Checkpoint state{fingerprint_, generation_, batch_->shape(), states_, std::vector<std::vector<float>>(runs_),
+                     totals_.evaluations, totals_.bytes_to_backend, totals_.bytes_from_backend,
+                     totals_.migrants_moved, totals_.migrants_sent, totals_.migrants_received,
+                     backend_.read_genes(*batch_), {}};
+    if (hook_) hook_->save(*batch_, state);
     write_checkpoint(path, state);
 }
 
@@ -657,7 +377,6 @@ TrialResult Engine::trial_result(std::uint32_t run, const std::vector<std::uint3
     TrialResult trial;
     trial.setting = config_.settings[run / config_.trials];
     trial.trial = run % config_.trials;
-    trial.motion_error_curve = motion_error_curves_[run];
     std::size_t curve_length = 0;
     for (std::uint32_t k = 0; k < clusters_; ++k) {
         const PopulationResult& population = states_[representative[run * clusters_ + k]].result;
@@ -680,18 +399,13 @@ Result Engine::result() const {
     Result result = totals_;
     const std::vector<float> best = best_chromosomes(backend_, *batch_, states_, islands_);
     const std::size_t run_genes = std::size_t(clusters_) * batch_->shape().genes;
-    LearntMotions learnt;
-    if (reference_) learnt = learnt_motions(*reference_, best, clusters_, batch_->shape().genes);
     const std::vector<std::uint32_t> representative = best_islands(states_, islands_);
     for (std::uint32_t run = 0; run < runs_; ++run) {
         TrialResult trial = trial_result(run, representative);
         trial.best_genes.assign(best.begin() + std::ptrdiff_t(run * run_genes), best.begin() + std::ptrdiff_t((run + 1) * run_genes));
-        if (reference_) {
-            trial.learned = std::move(learnt.motions[run]);
-            trial.motion_error = learnt.errors[run];
-        }
         result.trials.push_back(std::move(trial));
     }
+    if (hook_) hook_->finish(best, result.trials);
     for (const PopulationState& state : states_) result.populations.push_back(state.result);
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
     return result;

@@ -12,7 +12,9 @@
 //     for each population p:                                         (or: restore genes, costs and curves)
 //         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
 //         sort the N by cost (ties: the lower slot)
-//     chain()                                                       learned chaining only, see below
+//     the walk's hook (ga/walk.hpp; another problem has none):
+//         chain()                                                   learned chaining only, see below
+//         with follow_motion_error: record every trial's motion error from its problems' best islands
 //     record every population's best cost
 //
 // One generation g = step(), g = 1 .. MI:
@@ -33,10 +35,11 @@
 //                       cost, kernels/problems/)
 //         sort by cost (ties: the lower slot)
 //     if islands > 1, the topology has links and g % period == 0:   migrate()
-//     chain()                                                       learned chaining only
+//     the walk's hook:
+//         chain()                                                   learned chaining only
+//         with follow_motion_error: record every trial's motion error from its problems' best islands
 //     for each population that ran or was re-costed: record its best cost; it stops once best < AC or g = MI
 //         (a stopped population whose base moved is judged again: above AC it breeds again, until MI)
-//     with follow_motion_error: record every trial's motion error from its problems' best islands
 //     with a checkpoint path: write a checkpoint when g % checkpoint_every == 0, g = MI or nothing runs
 //
 // chain(), the clustered walk with Chaining::learned (original: cluster f's base is the original pose of
@@ -74,7 +77,6 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -83,6 +85,7 @@
 #include "ga/checkpoint.hpp"
 #include "ga/ga.hpp"
 #include "ga/problem.hpp"
+#include "ga/problem_hook.hpp"
 #include "motion/reference.hpp"
 
 namespace pe {
@@ -120,9 +123,6 @@ public:
 
 private:
     struct MigrationPlan;
-    struct Definition;
-    static Definition walk(const Backend& backend, const motion::Reference& reference, const Config& config);
-    static Definition definition_of(const Backend& backend, const Problem& problem, const Config& config);
     Engine(Backend& backend, const Config& config, Definition definition);
 
     const Setting& setting_of(std::uint32_t population) const;
@@ -137,18 +137,14 @@ private:
     MigrationPlan plan_migration() const;
     void receive_migrants(std::vector<std::pair<std::uint32_t, IslandStep::Arrival>> arrivals,
                           std::vector<MigrantPacket> outgoing, std::vector<std::pair<std::uint64_t, float>>& new_costs);
+    Populations view();
+    std::vector<bool> after_ranking();
     void record_best_of(const std::vector<bool>& changed);
-    std::vector<bool> chain(std::vector<float>& best);
-    std::vector<std::uint32_t> move_bases(const std::vector<float>& best);
-    void set_bases(const std::vector<std::uint32_t>& rows, const std::vector<float>& poses);
-    std::vector<float> bases() const;
-    void restore_bases(const std::vector<float>& bases);
-    void follow_motion(const std::vector<float>& best);
     bool checkpoint_due() const;
     TrialResult trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const;
 
     Backend& backend_;
-    const std::optional<motion::Reference> reference_;   // the walk's; none for another problem
+    std::unique_ptr<ProblemHook> hook_;   // the walk's (ga/walk.hpp); none for another problem
     const Config config_;
     const std::chrono::steady_clock::time_point started_;
     std::uint32_t runs_ = 0;            // settings x trials
@@ -156,11 +152,9 @@ private:
     std::uint32_t islands_ = 0;         // islands of each problem in this process
     std::uint32_t first_island_ = 0;    // the global index of this process's first island
     std::uint64_t fingerprint_ = 0;
-    bool chains_learned_ = false;       // the walk, clustered, Chaining::learned
     std::unique_ptr<Batch> batch_;
     std::uint32_t generation_ = 0;
     std::vector<PopulationState> states_;
-    std::vector<std::vector<float>> motion_error_curves_;   // per run, Config::follow_motion_error
     Result totals_;                     // the counters and the backend's name; trials filled by result()
     std::vector<ChildRecord> children_;   // this generation's, reused
     std::vector<float> child_costs_;
