@@ -5,16 +5,18 @@
 #include <numeric>
 
 #include "errors.hpp"
+#include "name_table.hpp"
 
 namespace pe {
 
-CostKind parse_cost_kind(const std::string& name) {
-    if (name == "mae") return CostKind::mean_absolute;
-    if (name == "rmse") return CostKind::root_mean_square;
-    throw InputError("unknown cost '" + name + "' (expected mae or rmse)");
-}
+namespace {
 
-std::string to_string(CostKind kind) { return kind == CostKind::mean_absolute ? "mae" : "rmse"; }
+constexpr NameTable<CostKind, 2> kCostKinds{{{CostKind::mean_absolute, "mae"}, {CostKind::root_mean_square, "rmse"}}};
+
+}  // namespace
+
+CostKind parse_cost_kind(const std::string& name) { return parse_name(kCostKinds, name, "cost"); }
+std::string to_string(CostKind kind) { return name_of(kCostKinds, kind); }
 
 void Targets::validate() const {
     if (!problem) throw InputError("targets: no problem kernels");

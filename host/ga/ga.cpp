@@ -6,40 +6,24 @@
 
 #include "errors.hpp"
 #include "ga/engine.hpp"
+#include "name_table.hpp"
 
 namespace pe::ga {
 
-Mating parse_mating(const std::string& name) {
-    if (name == "crossover") return Mating::two_point;
-    if (name == "uniform") return Mating::uniform;
-    if (name == "blend") return Mating::blend;
-    throw InputError("unknown mating '" + name + "' (expected crossover, uniform or blend)");
-}
+namespace {
 
-std::string to_string(Mating mating) {
-    switch (mating) {
-        case Mating::two_point: return "crossover";
-        case Mating::uniform: return "uniform";
-        case Mating::blend: return "blend";
-    }
-    return "?";
-}
+constexpr NameTable<Mating, 3> kMatings{{{Mating::two_point, "crossover"}, {Mating::uniform, "uniform"}, {Mating::blend, "blend"}}};
+constexpr NameTable<Layout, 2> kLayouts{{{Layout::clustered, "clustered"}, {Layout::whole_motion, "whole"}}};
+constexpr NameTable<Chaining, 2> kChainings{{{Chaining::learned, "learned"}, {Chaining::original, "original"}}};
 
-Layout parse_layout(const std::string& name) {
-    if (name == "clustered") return Layout::clustered;
-    if (name == "whole") return Layout::whole_motion;
-    throw InputError("unknown layout '" + name + "' (expected clustered or whole)");
-}
+}  // namespace
 
-std::string to_string(Layout layout) { return layout == Layout::clustered ? "clustered" : "whole"; }
-
-Chaining parse_chaining(const std::string& name) {
-    if (name == "learned") return Chaining::learned;
-    if (name == "original") return Chaining::original;
-    throw InputError("unknown chaining '" + name + "' (expected learned or original)");
-}
-
-std::string to_string(Chaining chaining) { return chaining == Chaining::learned ? "learned" : "original"; }
+Mating parse_mating(const std::string& name) { return parse_name(kMatings, name, "mating"); }
+std::string to_string(Mating mating) { return name_of(kMatings, mating); }
+Layout parse_layout(const std::string& name) { return parse_name(kLayouts, name, "layout"); }
+std::string to_string(Layout layout) { return name_of(kLayouts, layout); }
+Chaining parse_chaining(const std::string& name) { return parse_name(kChainings, name, "chaining"); }
+std::string to_string(Chaining chaining) { return name_of(kChainings, chaining); }
 
 std::uint32_t Config::kept() const { return std::uint32_t(std::lround(keep_fraction * population)); }
 

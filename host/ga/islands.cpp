@@ -5,32 +5,21 @@
 
 #include "errors.hpp"
 #include "ga/pairing.hpp"
+#include "name_table.hpp"
 
 namespace pe::ga {
 
-Topology parse_topology(const std::string& name) {
-    if (name == "none") return Topology::none;
-    if (name == "ring") return Topology::ring;
-    if (name == "full") return Topology::fully_connected;
-    throw InputError("unknown topology '" + name + "' (expected none, ring or full)");
-}
+namespace {
 
-std::string to_string(Topology topology) {
-    switch (topology) {
-        case Topology::none: return "none";
-        case Topology::ring: return "ring";
-        case Topology::fully_connected: return "full";
-    }
-    return "?";
-}
+constexpr NameTable<Topology, 3> kTopologies{{{Topology::none, "none"}, {Topology::ring, "ring"}, {Topology::fully_connected, "full"}}};
+constexpr NameTable<Replacement, 2> kReplacements{{{Replacement::worst, "worst"}, {Replacement::random, "random"}}};
 
-Replacement parse_replacement(const std::string& name) {
-    if (name == "worst") return Replacement::worst;
-    if (name == "random") return Replacement::random;
-    throw InputError("unknown replacement policy '" + name + "' (expected worst or random)");
-}
+}  // namespace
 
-std::string to_string(Replacement replacement) { return replacement == Replacement::worst ? "worst" : "random"; }
+Topology parse_topology(const std::string& name) { return parse_name(kTopologies, name, "topology"); }
+std::string to_string(Topology topology) { return name_of(kTopologies, topology); }
+Replacement parse_replacement(const std::string& name) { return parse_name(kReplacements, name, "replacement policy"); }
+std::string to_string(Replacement replacement) { return name_of(kReplacements, replacement); }
 
 std::uint32_t IslandConfig::neighbours() const {
     if (islands < 2) return 0;

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "errors.hpp"
+#include "name_table.hpp"
 
 namespace pe::ga {
 namespace {
@@ -31,27 +31,16 @@ std::pair<std::uint32_t, std::uint32_t> distinct_pair(Draw draw_one, std::uint32
     return {father, (father + 1) % kept};
 }
 
+constexpr NameTable<Pairing, 5> kPairings{{{Pairing::top_bottom, "top-bottom"},
+                                           {Pairing::random, "random"},
+                                           {Pairing::rank_weighted, "rank-weighted"},
+                                           {Pairing::cost_weighted, "cost-weighted"},
+                                           {Pairing::tournament, "tournament"}}};
+
 }  // namespace
 
-Pairing parse_pairing(const std::string& name) {
-    if (name == "top-bottom") return Pairing::top_bottom;
-    if (name == "random") return Pairing::random;
-    if (name == "rank-weighted") return Pairing::rank_weighted;
-    if (name == "cost-weighted") return Pairing::cost_weighted;
-    if (name == "tournament") return Pairing::tournament;
-    throw InputError("unknown pairing '" + name + "' (expected top-bottom, random, rank-weighted, cost-weighted or tournament)");
-}
-
-std::string to_string(Pairing pairing) {
-    switch (pairing) {
-        case Pairing::top_bottom: return "top-bottom";
-        case Pairing::random: return "random";
-        case Pairing::rank_weighted: return "rank-weighted";
-        case Pairing::cost_weighted: return "cost-weighted";
-        case Pairing::tournament: return "tournament";
-    }
-    return "?";
-}
+Pairing parse_pairing(const std::string& name) { return parse_name(kPairings, name, "pairing"); }
+std::string to_string(Pairing pairing) { return name_of(kPairings, pairing); }
 
 std::vector<double> rank_weights(std::uint32_t kept) {
     std::vector<double> weights(kept);
