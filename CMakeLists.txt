@@ -97,9 +97,15 @@ target_compile_definitions(popengine_lib PUBLIC VK_NO_PROTOTYPES GLM_FORCE_XYZW_
 target_compile_options(popengine_lib PUBLIC ${POPENGINE_CXX_FLAGS})
 target_link_libraries(popengine_lib PUBLIC Vulkan::Headers glm::glm nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 
+# The command line's code (host/cli: flags, output paths, commands and their reports), compiled once into
+# popengine_cli for the executable, the Python module and the flags fuzzer. main.cpp, which holds main() and the
+# process-wide operator new, is the executable's alone.
 file(GLOB POPENGINE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
-add_executable(popengine ${POPENGINE_CLI_SOURCES})
-target_link_libraries(popengine PRIVATE popengine_lib)
+list(FILTER POPENGINE_CLI_SOURCES EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
+add_library(popengine_cli STATIC ${POPENGINE_CLI_SOURCES})
+target_link_libraries(popengine_cli PUBLIC popengine_lib)
+add_executable(popengine ${CMAKE_SOURCE_DIR}/host/cli/main.cpp)
+target_link_libraries(popengine PRIVATE popengine_cli)
 
 # Islands across machines (host/mpi, docs/design.md "Islands across machines (MPI)"): optional. Without MPI, or
 # with -DPOPENGINE_MPI=OFF, nothing here is built and the single-process build is unchanged.
@@ -114,7 +120,7 @@ if(POPENGINE_MPI AND MPI_CXX_FOUND)
   add_library(popengine_mpi STATIC ${POPENGINE_MPI_SOURCES})
   target_link_libraries(popengine_mpi PUBLIC popengine_lib MPI::MPI_CXX)
   target_compile_definitions(popengine_mpi PUBLIC POPENGINE_HAVE_MPI=1)
-  target_link_libraries(popengine PRIVATE popengine_mpi)
+  target_link_libraries(popengine_cli PUBLIC popengine_mpi)   # popengine ga --mpi (host/cli/ga.cpp)
   message(STATUS "popengine: MPI island exchange on (${MPIEXEC_EXECUTABLE})")
 else()
   message(STATUS "popengine: MPI island exchange off (scripts/install-deps.sh mpi installs OpenMPI)")

@@ -1,6 +1,6 @@
 # The Python module `popengine` (pybind11; NumPy arrays out): python/module.cpp over the library and the CLI's own
-# code (its flag tables and checks, the reference loading, the main job), so the module accepts, refuses and runs
-# exactly what the command line does. Built where pybind11 and Python 3's headers are found
+# code (popengine_cli: its flag tables and checks, the reference loading, the main job), so the module accepts,
+# refuses and runs exactly what the command line does. Built where pybind11 and Python 3's headers are found
 # (scripts/install-deps.sh installs Debian's), skipped with a message elsewhere.
 
 # Debian's pybind11, NumPy and pytest are built for Debian's interpreter; a python3 earlier on PATH (pyenv, a
@@ -18,17 +18,17 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
 endif()
 message(STATUS "popengine: Python module on (${Python3_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
 
-# An extension module is a shared object, so the library it links must be position-independent (the problems'
+# An extension module is a shared object, so the libraries it links must be position-independent (the problems'
 # lane objects are already: cmake/popengine_problem.cmake).
-set_target_properties(popengine_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(popengine_lib popengine_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(TARGET popengine_mpi)
+  set_target_properties(popengine_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON)   # popengine_cli links it
+endif()
 
-# The CLI's sources but main.cpp, which holds main() and the process-wide operator new.
-file(GLOB popengine_cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/cli/*.cpp)
-list(FILTER popengine_cli_sources EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
 # NO_EXTRAS: no link-time optimisation, which would recompile the kernels' callers with other flags.
-pybind11_add_module(popengine_python NO_EXTRAS module.cpp ${popengine_cli_sources})
+pybind11_add_module(popengine_python NO_EXTRAS module.cpp)
 set_target_properties(popengine_python PROPERTIES OUTPUT_NAME popengine)
-target_link_libraries(popengine_python PRIVATE popengine_lib)
+target_link_libraries(popengine_python PRIVATE popengine_cli)
 
 # Debian's layout, version-independent; the README's PYTHONPATH line names it.
 set(POPENGINE_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING "where cmake --install puts the Python module, under the prefix")
