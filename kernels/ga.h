@@ -9,8 +9,8 @@
 
 // The fourth counter word: generation << 2 | purpose (generation 0 is the initial population).
 const uint PURPOSE_INITIAL_GENES = 0u;
-const uint PURPOSE_PAIR_DRAWS = 1u;   // crossover points, uniform-crossover masks, blend factors of a pair
-const uint PURPOSE_MUTATION = 2u;
+const uint PURPOSE_PAIR_DRAWS = 1u;   // crossover points and uniform-crossover masks of a pair
+const uint PURPOSE_GENE_DRAWS = 2u;   // the state of a pair's gene stream: blend factors, mutations
 const uint PURPOSE_PAIRING = 3u;      // the host's parent choices
 
 const uint MATING_TWO_POINT = 0u;
@@ -18,6 +18,23 @@ const uint MATING_UNIFORM = 1u;
 const uint MATING_BLEND = 2u;
 
 KERNEL_FN uint stream_tag(uint generation, uint purpose) { return (generation << 2u) | purpose; }
+
+KERNEL_FN lane_uint xoshiro_rotl(lane_uint x, uint k) { return (x << k) | (x >> (32u - k)); }
+
+// The next word of xoshiro128** from state (x, y, z, w) = (s0, s1, s2, s3), which it advances. The
+// multiplications by 5 and 9 are written as shifts and adds, which SIMD builds have at full width.
+KERNEL_FN lane_uint xoshiro_next(KERNEL_INOUT(PhiloxBlock) s) {
+    lane_uint rotated = xoshiro_rotl(s.y + (s.y << 2u), 7u);
+    lane_uint result = rotated + (rotated << 3u);
+    lane_uint shifted = s.y << 9u;
+    s.z = s.z ^ s.x;
+    s.w = s.w ^ s.y;
+    s.y = s.y ^ s.z;
+    s.x = s.x ^ s.w;
+    s.z = s.z ^ shifted;
+    s.w = xoshiro_rotl(s.w, 11u);
+    return result;
+}
 
 #ifndef KERNEL_LANES
 // Consecutive words of one Philox counter sequence, block after block, four words each: the host's draws.

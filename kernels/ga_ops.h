@@ -2,7 +2,8 @@
 // cost, fused in one pass over the genes), an initial candidate, a stored chromosome's cost. Each function works
 // on one lane or on several side by side (kernels/lanes.h): the gene loops have the same trip count in every
 // lane, the mating is the same for every lane (it is a population's), and per-lane events (a mutation) are
-// selects, so a SIMD build runs 16 pairs where the shaders run one.
+// selects, so a SIMD build runs 16 pairs where the shaders run one, and llvmpipe, which runs both sides of a
+// branch its lanes disagree on, runs no code a lane does not need.
 //
 // The cost is the problem's (kernels/problems/): the build puts a header named popengine_problem.h on the
 // include path that includes the problem's kernel (cmake/popengine_problem.cmake), which defines
@@ -20,14 +21,10 @@
 //   GA_GENE(slot, g)              lane_float: gene g (uint) of the chromosome in `slot` (lane_uint)
 //   GA_STORE_GENE(slot, g, value, mask)   gene g of `slot` = value, in the lanes where mask holds
 //   PROBLEM_DATA(i)               float: value i of the population's data row (the walk: base pose, then originals)
-//   GA_MUTATION_THRESHOLD(i)      lane_uint: threshold i (lane_uint) of the population's mutation table
-//   GA_GENE_RANGE(t)              lane_float: m_t, the population's range of genes i with i % GA_TRANSFORMS = t
-//                                 (lane_uint): initial and mutated genes are uniform in [-m_t, m_t)
-//   GA_OVERLAY_CLEAR(child), GA_OVERLAY_STORE(child, g, bits, mask), GA_OVERLAY_LOAD(child, g)
-//                                 a pair's scratch, per child (0 or 1) and gene: the bits of a mutated value, or
-//                                 GA_NOT_MUTATED; g is lane_uint for a store, uint for a load
-//   GA_MUTATE_IN_GENE_LOOP        defined (one lane only): mutations are drawn as the gene loop reaches them,
-//                                 and the overlay is not used
+//   GA_MUTATION_THRESHOLD(i)      uint: entry i (uint) of the population's mutation table (host/backend.cpp's
+//                                 mutation_skip_table); the kernels read entry 0, round(rate * 2^31)
+//   GA_GENE_RANGE(t)              lane_float: m_t (t uint), the population's range of genes i with
+//                                 i % GA_TRANSFORMS = t: initial and mutated genes are uniform in [-m_t, m_t)
 //   GA_CONTEXT_PARAM, GA_CONTEXT_ARG   how the data reaches the functions (nothing in GLSL)
 #ifndef POPENGINE_KERNELS_GA_OPS_H
 #define POPENGINE_KERNELS_GA_OPS_H
@@ -37,15 +34,11 @@
 #include "philox.h"
 #include "popengine_problem.h"
 
-// An overlay entry no mutation wrote: a NaN's bits, which no mutated value has.
-const uint GA_NOT_MUTATED = 0xFFFFFFFFu;
-
 // What every lane shares: one population's settings this generation.
 struct GaUniforms {
     uint mating;          // MATING_*
     float blend_rate;     // b of Eq. 3; negative: drawn per gene
     uint random_stream;   // the population's name among every process's populations
-    float skip_scale;     // 1 / log2(1 - mutation rate) (mutation_skip_scale()): ga_mutation_skip's first guess
     uint key_x;           // the seed's low and high words
     uint key_y;
     uint generation;
@@ -62,131 +55,33 @@ struct GaPair {
     lane_mask write_second;
 };
 
-// How many genes to pass over before the next mutated one: the count of the geometric distribution's cumulative
-// thresholds <= a 31-bit word, exact in integers so every backend mutates the same genes. A branch-free binary
-// search: the thresholds ascend, so the count grows by each power of two whose last entry is still <= the word.
-// Every power of two from 2^31 down is tried (those past GA_GENES probe past the table and change nothing), so
-// the loop's trip count is a constant the shader compiler unrolls: llvmpipe counts every pass of a loop it keeps,
-// even one no lane takes, against its 65,535 an invocation, and the breed reaches this once per mutation.
-KERNEL_FN lane_uint ga_mutation_skip_search(GA_CONTEXT_PARAM lane_uint u) {
-    lane_uint count = lanes_u(0u);
-    for (uint bit = 32u; bit > 0u; --bit) {
-        uint step = 1u << (bit - 1u);
-        lane_uint probe = count + step;
-        lane_uint last = GA_MUTATION_THRESHOLD(lane_min(probe, lanes_u(GA_GENES)) - 1u);
-        lane_uint threshold = lane_select(probe <= GA_GENES, last, lanes_u(0xFFFFFFFFu));
-        count = lane_select(threshold <= u, probe, count);
-    }
-    return count;
+// Gene i of a child after mutation: redrawn uniform in [-m, m) (from the top 24 bits of `value_word`) where its
+// 24-bit decision word is below `threshold`. The decision's top 16 bits come from `decision_high`, its low 8 from
+// the value word's low 8, which the value does not read, so decision and value are independent.
+KERNEL_FN lane_float ga_mutated(lane_float gene, lane_uint value_word, lane_uint decision_high, uint threshold,
+                                lane_float range) {
+    lane_uint decision = (decision_high << 8u) | (value_word & 0xFFu);
+    return lane_select(decision < threshold, philox_symmetric(value_word, range), gene);
 }
 
-// Threshold `shifted - 2` of the table, with sentinels past its ends: before it every word passes (0), after it
-// none does (0xFFFFFFFF).
-KERNEL_FN lane_uint ga_threshold_around(GA_CONTEXT_PARAM lane_uint shifted) {
-    lane_uint t = GA_MUTATION_THRESHOLD(lane_min(lane_max(shifted, lanes_u(2u)) - 2u, lanes_u(GA_GENES - 1u)));
-    t = lane_select(shifted < 2u, lanes_u(0u), t);
-    return lane_select(shifted >= GA_GENES + 2u, lanes_u(0xFFFFFFFFu), t);
-}
+// The per-gene mutation threshold on 24-bit words: the table's first entry, round(rate * 2^31) (P(skip <= 0),
+// host/backend.cpp), rounded to 24 bits, so the rate is exact to 2^-25 and rates 0 and 1 stay exact.
+KERNEL_FN uint ga_mutation_threshold(uint first_entry) { return (first_entry + 64u) >> 7u; }
 
-// The same count, found faster: the inverse of the distribution, log2(p) / log2(1 - rate) with p = 1 - u / 2^31
-// (skip_scale = 1 / log2(1 - rate)), lands within a gene of it. With the four thresholds around the guess g, the
-// count is g - 1 plus those of T[g - 1], T[g] that are <= u, exactly when T[g - 2] <= u < T[g + 1]; lanes the
-// guess missed by more (lane_log2 is an approximation on some builds) take the search.
-KERNEL_FN lane_uint ga_mutation_skip(GA_CONTEXT_PARAM float skip_scale, lane_uint word) {
-    lane_uint u = word >> 1u;
-    lane_float p = lane_to_float(lanes_u(0x80000000u) - u) * (1.0f / 2147483648.0f);
-    lane_float inverse = lane_min(lane_log2(p) * skip_scale, lanes_f(float(GA_GENES)));
-    lane_uint guess = lane_to_uint(lane_max(inverse, lanes_f(0.0f)));
-    lane_uint below_below = ga_threshold_around(GA_CONTEXT_ARG guess);
-    lane_uint below = ga_threshold_around(GA_CONTEXT_ARG guess + 1u);
-    lane_uint at = ga_threshold_around(GA_CONTEXT_ARG guess + 2u);
-    lane_uint above = ga_threshold_around(GA_CONTEXT_ARG guess + 3u);
-    lane_uint count = guess - 1u + lane_select(below <= u, lanes_u(1u), lanes_u(0u)) +
-                      lane_select(at <= u, lanes_u(1u), lanes_u(0u));
-    lane_mask exact = below_below <= u && above > u;
-    if (lane_any(!exact)) count = lane_select(exact, count, ga_mutation_skip_search(GA_CONTEXT_ARG u));
-    return count;
-}
-
-// A child's mutations in gene order: its stream's words in order are the first skip, then for each mutation its
-// value and the skip to the next; gene positions are the skips' running sums. The cursor is at the next
-// mutation: `position` (GA_GENES or more: none left), its value in word `word` of the stream.
-struct GaMutationCursor {
-    PhiloxBlock counter;
-    PhiloxBlock words;   // block word / 4 of the stream
-    uint word;
-    lane_uint position;
-};
-
-KERNEL_FN void ga_next_mutation_word(GaUniforms u, KERNEL_INOUT(GaMutationCursor) c) {
-    c.word += 1u;
-    if (c.word % 4u == 0u) {
-        c.counter.x = lanes_u(c.word / 4u);
-        c.words = philox_block(c.counter, u.key_x, u.key_y);
-    }
-}
-
-KERNEL_FN GaMutationCursor ga_first_mutation(GA_CONTEXT_PARAM GaUniforms u, lane_uint child_index) {
-    GaMutationCursor c;
-    c.counter = philox_counter(lanes_u(0u), child_index, lanes_u(u.random_stream),
-                               lanes_u(stream_tag(u.generation, PURPOSE_MUTATION)));
-    c.words = philox_block(c.counter, u.key_x, u.key_y);
-    c.position = ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, c.words.x);
-    c.word = 1u;
-    return c;
-}
-
-// The mutated value at the cursor's position.
-KERNEL_FN lane_float ga_mutation_value(GA_CONTEXT_PARAM GaMutationCursor c) {
-    return philox_symmetric(philox_word(c.words, c.word % 4u), GA_GENE_RANGE(c.position % GA_TRANSFORMS));
-}
-
-// Past the mutation at the cursor, in the lanes where `mutates` holds; every lane's stream moves two words.
-KERNEL_FN void ga_advance_mutation(GA_CONTEXT_PARAM GaUniforms u, KERNEL_INOUT(GaMutationCursor) c, lane_mask mutates) {
-    ga_next_mutation_word(u, c);
-    lane_uint next = c.position + 1u + ga_mutation_skip(GA_CONTEXT_ARG u.skip_scale, philox_word(c.words, c.word % 4u));
-    c.position = lane_select(mutates, next, c.position);
-    ga_next_mutation_word(u, c);
-}
-
-// A child's mutations, drawn before its genes into its overlay (GA_OVERLAY_STORE), where the gene loop finds
-// them. Every lane spends two words per mutation, so the stream moves in step across lanes; the loop runs until
-// every lane has passed the last gene.
-KERNEL_FN void ga_draw_mutations(GA_CONTEXT_PARAM GaUniforms u, uint child, lane_uint child_index) {
-    GA_OVERLAY_CLEAR(child);
-    GaMutationCursor c = ga_first_mutation(GA_CONTEXT_ARG u, child_index);
-    while (lane_any(c.position < GA_GENES)) {
-        lane_mask mutates = c.position < GA_GENES;
-        GA_OVERLAY_STORE(child, c.position, lane_float_to_bits(ga_mutation_value(GA_CONTEXT_ARG c)), mutates);
-        ga_advance_mutation(GA_CONTEXT_ARG u, c, mutates);
-    }
-}
-
-// Gene i of a child after mutation, taken from its cursor as the gene loop reaches it (GA_MUTATE_IN_GENE_LOOP):
-// no overlay, and so no scratch of G words per child. One lane only (the shaders): the cursor's stream word is
-// the lanes', and lanes mutate at different genes.
-#ifdef GA_MUTATE_IN_GENE_LOOP
-KERNEL_FN lane_float ga_mutated_in_order(GA_CONTEXT_PARAM GaUniforms u, KERNEL_INOUT(GaMutationCursor) c, uint i,
-                                         lane_float gene) {
-    lane_float result = gene;
-    if (c.position == i) {
-        result = ga_mutation_value(GA_CONTEXT_ARG c);
-        ga_advance_mutation(GA_CONTEXT_ARG u, c, true);
-    }
-    return result;
-}
-#endif
-
-// Gene i of a child after mutation: its overlay's value where it mutates.
-KERNEL_FN lane_float ga_mutated(GA_CONTEXT_PARAM uint child, uint i, lane_float gene) {
-    lane_uint overlay = GA_OVERLAY_LOAD(child, i);
-    return lane_select(overlay == GA_NOT_MUTATED, gene, lane_bits_to_float(overlay));
-}
-
-// Block `block` of a pair's draws: two crossover cuts, or uniform-crossover masks, or blend factors, in order.
+// Block `block` of a pair's draws: two crossover cuts, or uniform-crossover masks, in order.
 KERNEL_FN PhiloxBlock ga_pair_block(GaUniforms u, lane_uint pair_index, uint block) {
     return philox_block(philox_counter(lanes_u(block), pair_index, lanes_u(u.random_stream),
                                        lanes_u(stream_tag(u.generation, PURPOSE_PAIR_DRAWS))),
+                        u.key_x, u.key_y);
+}
+
+// The pair's gene stream: xoshiro128** (Blackman and Vigna, "Scrambled linear pseudorandom number generators",
+// ACM TOMS 2021) from a state that is the pair's Philox block. A step is a dozen integer operations where a
+// Philox block is some hundred and fifty, and the gene loop takes four words a gene. (The one state it cannot
+// leave, all zero, is drawn with probability 2^-128.)
+KERNEL_FN PhiloxBlock ga_gene_stream(GaUniforms u, lane_uint pair_index) {
+    return philox_block(philox_counter(lanes_u(0u), pair_index, lanes_u(u.random_stream),
+                                       lanes_u(stream_tag(u.generation, PURPOSE_GENE_DRAWS))),
                         u.key_x, u.key_y);
 }
 
@@ -207,7 +102,9 @@ KERNEL_FN void ga_crossover_cuts(GA_CONTEXT_PARAM lane_uint x, lane_uint y, KERN
 }
 
 // Both children of a pair, gene after gene: mated (two-point crossover, uniform crossover or blending), mutated,
-// written and costed, each parent's gene read once.
+// written and costed, each parent's gene read once. Each gene pair takes four words of the pair's gene stream
+// (ga_gene_stream): the blend factor, each child's mutated value and, shared, the children's mutation decisions;
+// so every lane does the same work at every gene, with no loop whose trip count depends on a lane's draws.
 KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_OUT(lane_float) first_cost,
                              KERNEL_OUT(lane_float) second_cost) {
     PhiloxBlock draws = ga_pair_block(u, pair.index, 0u);
@@ -215,13 +112,8 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
     lane_uint second_cut;
     ga_crossover_cuts(GA_CONTEXT_ARG draws.x, draws.y, first_cut, second_cut);
     lane_uint crossover_mask = lanes_u(0u);
-#ifdef GA_MUTATE_IN_GENE_LOOP
-    GaMutationCursor first_mutations = ga_first_mutation(GA_CONTEXT_ARG u, pair.index * 2u);
-    GaMutationCursor second_mutations = ga_first_mutation(GA_CONTEXT_ARG u, pair.index * 2u + 1u);
-#else
-    ga_draw_mutations(GA_CONTEXT_ARG u, 0u, pair.index * 2u);
-    ga_draw_mutations(GA_CONTEXT_ARG u, 1u, pair.index * 2u + 1u);
-#endif
+    PhiloxBlock stream = ga_gene_stream(u, pair.index);
+    uint threshold = ga_mutation_threshold(GA_MUTATION_THRESHOLD(0u));
     ProblemCost first_running;
     ProblemCost second_running;
     problem_start(GA_CONTEXT_ARG first_running);
@@ -229,16 +121,16 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
     for (uint g = 0u; g < GA_GENES; g += GA_TRANSFORMS) {
         for (uint t = 0u; t < GA_TRANSFORMS; ++t) {
             uint i = g + t;
+            lane_uint blend_word = xoshiro_next(stream);
+            lane_uint first_value = xoshiro_next(stream);
+            lane_uint second_value = xoshiro_next(stream);
+            lane_uint decisions = xoshiro_next(stream);
             lane_float father = GA_GENE(pair.father, i);
             lane_float mother = GA_GENE(pair.mother, i);
             lane_float first;
             lane_float second;
             if (u.mating == MATING_BLEND) {
-                lane_float b = lanes_f(u.blend_rate);
-                if (u.blend_rate < 0.0f) {
-                    if (i % 4u == 0u) draws = ga_pair_block(u, pair.index, i / 4u);
-                    b = philox_unit_float(philox_word(draws, i % 4u));
-                }
+                lane_float b = u.blend_rate < 0.0f ? philox_unit_float(blend_word) : lanes_f(u.blend_rate);
                 first = blend(b, father, mother);
                 second = blend(b, mother, father);
             } else {
@@ -255,13 +147,9 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
                 first = lane_select(other, mother, father);
                 second = lane_select(other, father, mother);
             }
-#ifdef GA_MUTATE_IN_GENE_LOOP
-            first = ga_mutated_in_order(GA_CONTEXT_ARG u, first_mutations, i, first);
-            second = ga_mutated_in_order(GA_CONTEXT_ARG u, second_mutations, i, second);
-#else
-            first = ga_mutated(GA_CONTEXT_ARG 0u, i, first);
-            second = ga_mutated(GA_CONTEXT_ARG 1u, i, second);
-#endif
+            lane_float range = GA_GENE_RANGE(t);
+            first = ga_mutated(first, first_value, decisions >> 16u, threshold, range);
+            second = ga_mutated(second, second_value, decisions & 0xFFFFu, threshold, range);
             GA_STORE_GENE(pair.first_child, i, first, pair.write_first);
             GA_STORE_GENE(pair.second_child, i, second, pair.write_second);
             problem_gene(GA_CONTEXT_ARG first_running, i, t, first);
@@ -287,7 +175,7 @@ KERNEL_FN lane_float ga_initial_candidate(GA_CONTEXT_PARAM GaUniforms u, lane_ui
                                                     lanes_u(stream_tag(0u, PURPOSE_INITIAL_GENES))),
                                      u.key_x, u.key_y);
             }
-            lane_float gene = philox_symmetric(philox_word(words, i % 4u), GA_GENE_RANGE(lanes_u(t)));
+            lane_float gene = philox_symmetric(philox_word(words, i % 4u), GA_GENE_RANGE(t));
             GA_STORE_GENE(slot, i, gene, store);
             problem_gene(GA_CONTEXT_ARG running, i, t, gene);
         }

@@ -66,13 +66,6 @@ uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TI
 #define PROBLEM_DATA(i) targets[target_row + (i)]
 #define GA_MUTATION_THRESHOLD(i) mutation_skips[mutation_table + (i)]
 #define GA_GENE_RANGE(t) gene_ranges[range_table + (t)]
-// Each child's mutations drawn as its genes are reached: an overlay of G words per invocation would be private
-// memory growing with G (llvmpipe spills it, at G = 10^5 gigabytes for a dispatch), and clearing it 2G loop
-// iterations against llvmpipe's 65,535 an invocation.
-#define GA_MUTATE_IN_GENE_LOOP
-#define GA_OVERLAY_CLEAR(child)
-#define GA_OVERLAY_STORE(child, g, bits, mask)
-#define GA_OVERLAY_LOAD(child, g) GA_NOT_MUTATED
 #define GA_CONTEXT_PARAM
 #define GA_CONTEXT_ARG
 #include "ga_ops.h"
@@ -98,7 +91,6 @@ void main() {
     u.blend_rate = uintBitsToFloat(setting.y);
     range_table = setting.z;
     u.random_stream = settings[2u * population + 1u].x;
-    u.skip_scale = uintBitsToFloat(settings[2u * population + 1u].y);
     u.key_x = push.key_low;
     u.key_y = push.key_high;
     u.generation = dispatch.generation;

@@ -1,6 +1,7 @@
 // The GA kernels through the Backend interface, on both backends: hand-checked mating, mutation frequency.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "backend.hpp"
@@ -204,6 +205,59 @@ TEST(GaKernels, MutationFrequencyIsWithinBinomialBounds) {
         const double sigma = std::sqrt(trials * rate * (1 - rate));
         EXPECT_NEAR(double(mutated), trials * rate, 5 * sigma);
         EXPECT_EQ(after[0], 0.25f) << "parents are never mutated";
+    }
+}
+
+// The mutation's specification, checked on each child of a pair, on siblings together, and on the values: every
+// gene is redrawn with probability `rate`, independently of its sibling's, uniformly in [-m, m). With both parents
+// equal a child gene differs from them only where it was mutated. 4,000 x 150 child genes, ~30,000 mutations.
+TEST(GaKernels, MutationMatchesItsSpecification) {
+    const std::uint32_t n = 4002, genes = 150;
+    const double rate = 0.05;
+    const float range = 3.0f;
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const std::vector<float> after = children_of_equal_parents(*backend, {n, genes, 6, 0.25f, rate, {range}, 11});
+        std::uint64_t mutated[2] = {0, 0}, both = 0;
+        std::vector<std::uint64_t> bins(20, 0);
+        for (std::uint32_t pair = 0; pair < (n - 2) / 2; ++pair) {
+            for (std::uint32_t g = 0; g < genes; ++g) {
+                bool mutates[2];
+                for (std::uint32_t c = 0; c < 2; ++c) {
+                    const float gene = after[std::size_t(2 + 2 * pair + c) * genes + g];
+                    mutates[c] = gene != 0.25f;
+                    mutated[c] += mutates[c];
+                    if (!mutates[c]) continue;
+                    ASSERT_GE(gene, -range);
+                    ASSERT_LT(gene, range);
+                    bins[std::min<std::size_t>(19, std::size_t((gene + range) / (2 * range) * 20))] += 1;
+                }
+                both += mutates[0] && mutates[1];
+            }
+        }
+        // Each count binomial: within 5 standard deviations of its mean.
+        const double trials = double(n - 2) / 2 * genes;
+        for (const std::uint64_t count : mutated) EXPECT_NEAR(double(count), trials * rate, 5 * std::sqrt(trials * rate * (1 - rate)));
+        const double joint = rate * rate;
+        EXPECT_NEAR(double(both), trials * joint, 5 * std::sqrt(trials * joint * (1 - joint)));
+        // Pearson's chi-square over 20 equal bins of [-m, m), 19 degrees of freedom: 64 is its 1 - 10^-6 quantile.
+        const double total = double(mutated[0] + mutated[1]), expected = total / 20;
+        double chi_square = 0;
+        for (const std::uint64_t count : bins) chi_square += (double(count) - expected) * (double(count) - expected) / expected;
+        EXPECT_LT(chi_square, 64.0);
+    }
+}
+
+// Rate 0 keeps every gene of equal parents, rate 1 redraws every one.
+TEST(GaKernels, MutationRatesZeroAndOneAreExact) {
+    for (auto& backend : both_backends()) {
+        SCOPED_TRACE(backend->name());
+        const std::vector<float> never = children_of_equal_parents(*backend, {402, 150, 6, 0.25f, 0.0, {3.0f}, 5});
+        const std::vector<float> always = children_of_equal_parents(*backend, {402, 150, 6, 0.25f, 1.0, {3.0f}, 5});
+        for (std::size_t i = 2 * 150; i < never.size(); ++i) {
+            ASSERT_EQ(never[i], 0.25f) << "gene " << i;
+            ASSERT_NE(always[i], 0.25f) << "gene " << i;
+        }
     }
 }
 

@@ -88,47 +88,19 @@ KERNEL_FN lane_float lane_floor(lane_float x) {
     return x;
 }
 
-KERNEL_FN lane_uint gather(const std::uint32_t* base, lane_uint index) {
-#if defined(__AVX512F__)
-    return (lane_uint)_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), 0xFFFF, (__m512i)index, base, 4);
-#else
-    lane_uint value;
-    for (int l = 0; l < kWidth; ++l) value[l] = base[index[l]];
-    return value;
-#endif
-}
-
 #include "common.h"
 #include "lanes.h"
 
 // A group's chromosomes staged lane-major: gene g of tile column c at tile[g * kTileColumns + c]. The kernels see
 // tile columns as slots, and this build names them lane-consecutively (a pair group's fathers in columns 0-15,
 // mothers in 16-31; its first children in 0-15 and second children in 16-31 of the child tile), so a gene of 16
-// lanes is one vector load or store; rows move in and out of tiles by 16 x 16 in-register transposes. The child
-// tile first holds the mutation overlays: child c's in columns 16c to 16c + 15.
+// lanes is one vector load or store; rows move in and out of tiles by 16 x 16 in-register transposes.
 constexpr std::uint32_t kTileColumns = 2 * kCpuLanes;
-
-// The transforms T as the kernels' GA_TRANSFORMS: a uint, except that `lanes % T` (the mutated gene's transform)
-// is a float multiply and a correction rather than 16 integer divisions. Exact for lanes below 2^24: the float
-// product then misses the quotient by at most one.
-struct LaneDivisor {
-    std::uint32_t value;
-    float inverse;
-    explicit LaneDivisor(std::uint32_t d) : value(d), inverse(1.0f / float(d)) {}
-    operator std::uint32_t() const { return value; }
-    friend lane_uint operator%(lane_uint x, LaneDivisor d) {
-        const lane_uint quotient = __builtin_convertvector(__builtin_convertvector(x, lane_float) * d.inverse, lane_uint);
-        lane_uint rest = x - quotient * d.value;
-        rest = (lane_mask)rest < 0 ? rest + d.value : rest;
-        return rest >= d.value ? rest - d.value : rest;
-    }
-};
 
 struct LaneContext {
     const PopulationView& view;
     const float* parents;   // tile
     float* children;        // tile
-    LaneDivisor transforms;
 };
 
 KERNEL_FN lane_float tile_load(const float* tile, std::uint32_t g, lane_uint columns) {
@@ -141,36 +113,18 @@ KERNEL_FN void tile_store(float* tile, std::uint32_t g, lane_uint columns, lane_
     std::memcpy(tile + std::size_t(g) * kTileColumns + columns[0], &value, sizeof(value));
 }
 
-// Lanes masked out store to the tile's spare row (tile()), so the stores take no branch on the random mask.
-KERNEL_FN void overlay_store(float* tile, std::uint32_t genes, std::uint32_t child, lane_uint gene, lane_uint bits,
-                             lane_mask mask) {
-    std::uint32_t* words = reinterpret_cast<std::uint32_t*>(tile) + child * kCpuLanes;
-    const lane_uint row = mask ? gene : lanes_u(genes);
-#if defined(__AVX512F__)
-    const lane_uint lane_numbers{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-    const lane_uint index = row * kTileColumns + lane_numbers;
-    _mm512_i32scatter_epi32(words, (__m512i)index, (__m512i)bits, 4);
-#else
-    for (int l = 0; l < kWidth; ++l) words[std::size_t(row[l]) * kTileColumns + l] = bits[l];
-#endif
-}
-
 #define GA_CONTEXT_PARAM const LaneContext &ctx,
 #define GA_CONTEXT_ARG ctx,
 #define GA_GENES ctx.view.genes_per_chromosome
-#define GA_TRANSFORMS ctx.transforms
+#define GA_TRANSFORMS ctx.view.transforms
 #define GA_COST_KIND ctx.view.cost_kind
 #define GA_POSE_SIZE 64
 #define GA_GENE(slot, g) tile_load(ctx.parents, g, slot)
 // Every lane stores into the tile; stage_out writes only the rows whose lanes are masked in.
 #define GA_STORE_GENE(slot, g, value, mask) (static_cast<void>(mask), tile_store(ctx.children, g, slot, value))
 #define PROBLEM_DATA(i) ctx.view.data_row[i]
-#define GA_MUTATION_THRESHOLD(i) gather(ctx.view.thresholds, i)
-#define GA_GENE_RANGE(t) (lane_float) gather(reinterpret_cast<const std::uint32_t*>(ctx.view.gene_ranges), t)
-#define GA_OVERLAY_CLEAR(child) \
-    for (std::uint32_t g = 0; g < GA_GENES; ++g) tile_store(ctx.children, g, lanes_u((child) * kCpuLanes), (lane_float)lanes_u(GA_NOT_MUTATED))
-#define GA_OVERLAY_STORE(child, g, bits, mask) overlay_store(ctx.children, GA_GENES, child, g, bits, mask)
-#define GA_OVERLAY_LOAD(child, g) (lane_uint) tile_load(ctx.children, g, lanes_u((child) * kCpuLanes))
+#define GA_MUTATION_THRESHOLD(i) ctx.view.thresholds[i]
+#define GA_GENE_RANGE(t) lanes_f(ctx.view.gene_ranges[t])
 #include "ga_ops.h"
 
 GaUniforms uniforms_of(const PopulationDraws& draws) {
@@ -178,7 +132,6 @@ GaUniforms uniforms_of(const PopulationDraws& draws) {
     u.mating = draws.mating;
     u.blend_rate = draws.blend_rate;
     u.random_stream = draws.random_stream;
-    u.skip_scale = draws.skip_scale;
     u.key_x = std::uint32_t(draws.seed);
     u.key_y = std::uint32_t(draws.seed >> 32);
     u.generation = draws.generation;
@@ -268,9 +221,9 @@ void stage_out(const float* tile, std::uint32_t column, std::uint32_t genes, flo
     if (first < genes) stage_out_block(tile, column, first, genes - first, rows);
 }
 
-// Tiles for one group, kept per thread: a row per gene and a spare one.
+// Tiles for one group, kept per thread: a row per gene.
 float* tile(std::vector<float>& storage, std::uint32_t genes) {
-    storage.resize(std::size_t(genes + 1) * kTileColumns);
+    storage.resize(std::size_t(genes) * kTileColumns);
     return storage.data();
 }
 
@@ -285,7 +238,7 @@ void breed_pairs(const PopulationView& view, const PopulationDraws& draws, const
     thread_local std::vector<float> parent_storage;
     thread_local std::vector<float> child_storage;
     const std::uint32_t genes = view.genes_per_chromosome;
-    const LaneContext ctx{view, tile(parent_storage, genes), tile(child_storage, genes), LaneDivisor(view.transforms)};
+    const LaneContext ctx{view, tile(parent_storage, genes), tile(child_storage, genes)};
     const float* fathers[kCpuLanes];
     const float* mothers[kCpuLanes];
     float* first_children[kCpuLanes];
@@ -336,7 +289,7 @@ void prefetch_rows(const PopulationView& view, const BredPair* pairs, std::uint3
 void initial_candidates(const PopulationView& view, const PopulationDraws& draws, const std::uint32_t* candidates,
                         const std::uint32_t* slots, std::uint32_t count, bool store, float* costs) {
     thread_local std::vector<float> child_storage;
-    const LaneContext ctx{view, nullptr, tile(child_storage, view.genes_per_chromosome), LaneDivisor(view.transforms)};
+    const LaneContext ctx{view, nullptr, tile(child_storage, view.genes_per_chromosome)};
     lane_uint candidate;
     float* rows[kCpuLanes];
     for (std::uint32_t l = 0; l < kCpuLanes; ++l) {
@@ -350,7 +303,7 @@ void initial_candidates(const PopulationView& view, const PopulationDraws& draws
 
 void chromosome_costs(const PopulationView& view, std::uint32_t first, std::uint32_t count, float* costs) {
     thread_local std::vector<float> parent_storage;
-    const LaneContext ctx{view, tile(parent_storage, view.genes_per_chromosome), nullptr, LaneDivisor(view.transforms)};
+    const LaneContext ctx{view, tile(parent_storage, view.genes_per_chromosome), nullptr};
     const float* rows[kCpuLanes];
     for (std::uint32_t l = 0; l < kCpuLanes; ++l) rows[l] = row_of(view, first + (l < count ? l : 0));
     stage_in(rows, view.genes_per_chromosome, const_cast<float*>(ctx.parents), 0);
