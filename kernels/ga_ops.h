@@ -107,10 +107,13 @@ KERNEL_FN void ga_crossover_cuts(GA_CONTEXT_PARAM lane_uint x, lane_uint y, KERN
 // so every lane does the same work at every gene, with no loop whose trip count depends on a lane's draws.
 KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_OUT(lane_float) first_cost,
                              KERNEL_OUT(lane_float) second_cost) {
-    PhiloxBlock draws = ga_pair_block(u, pair.index, 0u);
-    lane_uint first_cut;
-    lane_uint second_cut;
-    ga_crossover_cuts(GA_CONTEXT_ARG draws.x, draws.y, first_cut, second_cut);
+    PhiloxBlock draws;
+    lane_uint first_cut = lanes_u(0u);
+    lane_uint second_cut = lanes_u(0u);
+    if (u.mating == MATING_TWO_POINT) {
+        draws = ga_pair_block(u, pair.index, 0u);
+        ga_crossover_cuts(GA_CONTEXT_ARG draws.x, draws.y, first_cut, second_cut);
+    }
     lane_uint crossover_mask = lanes_u(0u);
     PhiloxBlock stream = ga_gene_stream(u, pair.index);
     uint threshold = ga_mutation_threshold(GA_MUTATION_THRESHOLD(0u));

@@ -97,8 +97,10 @@ KERNEL_FN lane_float lane_floor(lane_float x) {
 // lanes is one vector load or store; rows move in and out of tiles by 16 x 16 in-register transposes.
 constexpr std::uint32_t kTileColumns = 2 * kCpuLanes;
 
+// The view is a copy: the tiles are written through memcpy, which may alias anything a reference reaches, so
+// the gene loop would reload its fields at every gene.
 struct LaneContext {
-    const PopulationView& view;
+    PopulationView view;
     const float* parents;   // tile
     float* children;        // tile
 };
