@@ -125,7 +125,8 @@ bool breeding_fits(pe::Backend& backend, const Shape& s) {
     return std::uint64_t(s.chromosomes) * s.genes * 4 <= backend.limits().max_allocation_bytes;
 }
 
-// blend_rate < 0: b drawn per gene (the paper's blending); a fixed b skips those draws, which measures their cost.
+// blend_rate < 0: b drawn per gene (the paper's blending); a fixed b still draws its word (kernels/ga_ops.h), so
+// the two differ by the conversion and the blend's multiplies only.
 void bench_breed(benchmark::State& state, pe::Backend* backend, Shape s, float blend_rate) {
     if (!breeding_fits(*backend, s)) {
         state.SkipWithError("a population exceeds one buffer: breeding reads across a whole population");
@@ -161,8 +162,8 @@ void bench_initial(benchmark::State& state, pe::Backend* backend, Shape s, bool 
     set_rates(state, double(count), s.genes, write ? s.genes * 4.0 : 0.0);
 }
 
-// Philox4x32-10 blocks (four words each), the random numbers of every GA kernel: what the CPU backend's breed
-// spends most of its time on (a blend factor per gene).
+// Philox4x32-10 blocks (four words each): the initial genes, the pairs' draws and the start of each pair's gene
+// stream (kernels/ga_ops.h).
 void bench_philox(benchmark::State& state, pe::Backend* backend, std::uint32_t blocks) {
     std::uint32_t stream = 0;
     for (auto _ : state) {

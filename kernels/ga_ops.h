@@ -77,8 +77,8 @@ KERNEL_FN PhiloxBlock ga_pair_block(GaUniforms u, lane_uint pair_index, uint blo
 
 // The pair's gene stream: xoshiro128** (Blackman and Vigna, "Scrambled linear pseudorandom number generators",
 // ACM TOMS 2021) from a state that is the pair's Philox block. A step is a dozen integer operations where a
-// Philox block is some hundred and fifty, and the gene loop takes four words a gene. (The one state it cannot
-// leave, all zero, is drawn with probability 2^-128.)
+// Philox block is some hundred and fifty, and the gene loop takes four words a gene. (The one state
+// it cannot leave, all zero, is drawn with probability 2^-128.)
 KERNEL_FN PhiloxBlock ga_gene_stream(GaUniforms u, lane_uint pair_index) {
     return philox_block(philox_counter(lanes_u(0u), pair_index, lanes_u(u.random_stream),
                                        lanes_u(stream_tag(u.generation, PURPOSE_GENE_DRAWS))),
@@ -103,8 +103,10 @@ KERNEL_FN void ga_crossover_cuts(GA_CONTEXT_PARAM lane_uint x, lane_uint y, KERN
 
 // Both children of a pair, gene after gene: mated (two-point crossover, uniform crossover or blending), mutated,
 // written and costed, each parent's gene read once. Each gene pair takes four words of the pair's gene stream
-// (ga_gene_stream): the blend factor, each child's mutated value and, shared, the children's mutation decisions;
-// so every lane does the same work at every gene, with no loop whose trip count depends on a lane's draws.
+// (ga_gene_stream): the blend factor (drawn in every mating, so the stream's layout is one), each child's mutated
+// value and, shared, the children's mutation decisions; so every lane does the same work at every gene, with no
+// loop whose trip count depends on a lane's draws. Skipping the blend word where b is fixed costs more than it
+// saves: the stream's state then moves under a branch, and the loop keeps it in memory.
 KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_OUT(lane_float) first_cost,
                              KERNEL_OUT(lane_float) second_cost) {
     PhiloxBlock draws;

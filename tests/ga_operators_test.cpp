@@ -237,13 +237,16 @@ TEST(GaKernels, MutationMatchesItsSpecification) {
         }
         // Each count binomial: within 5 standard deviations of its mean.
         const double trials = double(n - 2) / 2 * genes;
-        for (const std::uint64_t count : mutated) EXPECT_NEAR(double(count), trials * rate, 5 * std::sqrt(trials * rate * (1 - rate)));
-        const double joint = rate * rate;
-        EXPECT_NEAR(double(both), trials * joint, 5 * std::sqrt(trials * joint * (1 - joint)));
+        const auto expect_binomial = [trials](std::uint64_t count, double p) {
+            EXPECT_NEAR(double(count), trials * p, 5 * std::sqrt(trials * p * (1 - p)));
+        };
+        expect_binomial(mutated[0], rate);
+        expect_binomial(mutated[1], rate);
+        expect_binomial(both, rate * rate);
         // Pearson's chi-square over 20 equal bins of [-m, m), 19 degrees of freedom: 64 is its 1 - 10^-6 quantile.
         const double total = double(mutated[0] + mutated[1]), expected = total / 20;
         double chi_square = 0;
-        for (const std::uint64_t count : bins) chi_square += (double(count) - expected) * (double(count) - expected) / expected;
+        for (const std::uint64_t count : bins) chi_square += std::pow(double(count) - expected, 2) / expected;
         EXPECT_LT(chi_square, 64.0);
     }
 }

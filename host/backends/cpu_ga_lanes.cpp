@@ -182,17 +182,16 @@ KERNEL_FN void transpose(lane_float (&rows)[kWidth]) {
 
 // The first `count` <= 16 floats of a row, the rest zero. AVX-512 moves exactly those under a mask, where a
 // memcpy of a run-time length is a library call per row of a chromosome's last, partial block.
-KERNEL_FN lane_float load_prefix(const float* source, std::uint32_t count) {
+KERNEL_FN void load_prefix(lane_float& target, const float* source, std::uint32_t count) {
 #if defined(__AVX512F__)
-    return (lane_float)_mm512_maskz_loadu_ps(__mmask16((1u << count) - 1u), source);
+    target = (lane_float)_mm512_maskz_loadu_ps(__mmask16((1u << count) - 1u), source);
 #else
-    lane_float value{};
-    std::memcpy(&value, source, count * sizeof(float));
-    return value;
+    target = lane_float{};
+    std::memcpy(&target, source, count * sizeof(float));
 #endif
 }
 
-KERNEL_FN void store_prefix(float* target, lane_float value, std::uint32_t count) {
+KERNEL_FN void store_prefix(float* target, const lane_float& value, std::uint32_t count) {
 #if defined(__AVX512F__)
     _mm512_mask_storeu_ps(target, __mmask16((1u << count) - 1u), (__m512)value);
 #else
@@ -205,7 +204,7 @@ KERNEL_FN void store_prefix(float* target, lane_float value, std::uint32_t count
 KERNEL_FN void stage_in_block(const float* const* rows, std::uint32_t first, std::uint32_t count, float* tile,
                               std::uint32_t column) {
     lane_float block[kWidth];
-    for (int r = 0; r < kWidth; ++r) block[r] = load_prefix(rows[r] + first, count);
+    for (int r = 0; r < kWidth; ++r) load_prefix(block[r], rows[r] + first, count);
     transpose(block);
     for (std::uint32_t j = 0; j < count; ++j) {
         std::memcpy(tile + std::size_t(first + j) * kTileColumns + column, &block[j], sizeof(lane_float));
