@@ -1,4 +1,5 @@
-// Philox4x32-10 against the Random123 known-answer vectors (kat_vectors), on the C++ kernel and on both backends.
+// Philox4x32-10 against the Random123 known-answer vectors (kat_vectors), on the C++ kernel and on both backends;
+// the pairs' gene stream, xoshiro128**, against its authors' reference code.
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -33,6 +34,14 @@ TEST(Philox, UnitFloatIsInHalfOpenRange) {
     EXPECT_LT(pe::kernel::philox_unit_float(0xffffffffu), 1.0f);
     EXPECT_EQ(pe::kernel::philox_symmetric(0u, 2.5f), -2.5f);
     EXPECT_LT(pe::kernel::philox_symmetric(0xffffffffu, 2.5f), 2.5f);
+}
+
+// The first words of xoshiro128** from state (1, 2, 3, 4), as prng.di.unimi.it/xoshiro128starstar.c computes
+// them (result = rotl(s1 * 5, 7) * 9, then the state's xors, shift and rotation).
+TEST(Xoshiro, MatchesTheReferenceImplementation) {
+    pe::kernel::PhiloxBlock state = pe::kernel::philox_counter(1u, 2u, 3u, 4u);
+    const std::uint32_t expected[] = {0x00002d00u, 0x00000000u, 0x005a7080u, 0x04389d80u, 0x79199d9bu, 0x61963b24u};
+    for (const std::uint32_t word : expected) EXPECT_EQ(pe::kernel::xoshiro_next(state), word);
 }
 
 // Both backends must draw the same integers for the same (seed, counter), and the known answers.
