@@ -71,8 +71,7 @@ std::unique_ptr<pe::Batch> ga_batch(pe::Backend& backend, const Shape& s, float 
     auto batch = backend.create_batch(shape, walk_like_targets(s.populations, s.genes));
     pe::GaParameters parameters;
     parameters.seed = 1;
-    parameters.mutation_skips = pe::mutation_skip_table(0.05, s.genes);
-    parameters.populations.assign(s.populations, {pe::Mating::blend, blend_rate, 0, 0});
+    parameters.populations.assign(s.populations, {pe::Mating::blend, blend_rate, 0, pe::mutation_threshold(0.05)});
     parameters.gene_ranges.assign(6, 1.0f);
     backend.set_ga_parameters(*batch, parameters);
     std::vector<std::uint32_t> identity(shape.chromosome_count());

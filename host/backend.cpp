@@ -58,20 +58,9 @@ std::uint32_t kernel_mating(Mating mating) {
     throw InputError("unknown mating " + std::to_string(int(mating)));
 }
 
-std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes) {
+std::uint32_t mutation_threshold(double rate) {
     if (!(rate >= 0.0 && rate <= 1.0)) throw InputError("mutation rate must be in [0, 1], got " + std::to_string(rate));
-    std::vector<std::uint32_t> thresholds(genes);
-    const double scale = 2147483648.0;   // 2^31: the words compared are 31-bit
-    for (std::uint32_t k = 0; k < genes; ++k) {
-        const double at_most_k = 1.0 - std::pow(1.0 - rate, double(k) + 1.0);   // P(skip <= k)
-        thresholds[k] = static_cast<std::uint32_t>(std::llround(at_most_k * scale));
-    }
-    return thresholds;
-}
-
-float mutation_skip_scale(std::uint32_t first_threshold) {
-    const double rate = first_threshold / 2147483648.0;
-    return rate > 0.0 && rate < 1.0 ? float(1.0 / std::log2(1.0 - rate)) : 0.0f;
+    return static_cast<std::uint32_t>(std::llround(rate * 16777216.0));   // 2^24
 }
 
 std::vector<BredPair> pair_siblings(std::span<const ChildRecord> children) {
@@ -113,9 +102,7 @@ void check_ga_parameters(const Batch& batch, const GaParameters& parameters) {
                 throw InputError("GA parameters: every gene range must be a positive number");
             }
         }
-        if (std::uint64_t(s.mutation_table) + batch.shape().genes > parameters.mutation_skips.size()) {
-            throw InputError("GA parameters: a mutation table offset lies outside the tables");
-        }
+        if (s.mutation_threshold > mutation_threshold(1.0)) throw InputError("GA parameters: mutation threshold above 2^24");
     }
 }
 

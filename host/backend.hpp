@@ -30,26 +30,21 @@ struct PopulationGaSettings {
     Mating mating = Mating::two_point;
     float blend_rate = -1.0f;            // b of Eq. 3; negative: b drawn uniformly in [0, 1) per gene
     std::uint32_t gene_range_table = 0;  // offset of its setting's ranges in GaParameters::gene_ranges
-    std::uint32_t mutation_table = 0;    // offset of its setting's thresholds in GaParameters::mutation_skips
+    std::uint32_t mutation_threshold = 0;   // mutation_threshold() of its setting's rate
     std::uint32_t random_stream = 0;     // names its random numbers: unique across every process of a run
 };
 
 struct GaParameters {
     std::uint64_t seed = 0;
     std::vector<PopulationGaSettings> populations;   // one per population
-    std::vector<std::uint32_t> mutation_skips;       // per setting, G thresholds from mutation_skip_table()
     // Per setting, Targets::transforms ranges m_t: initial and mutated genes i with i % transforms = t are uniform
     // in [-m_t, m_t).
     std::vector<float> gene_ranges;
 };
 
-// The cumulative thresholds of the number of genes skipped before the next mutation (geometric, success
-// probability `rate`): skip k is the count of entries <= a uniform 31-bit word. Integers, so every backend
-// mutates the same genes.
-std::vector<std::uint32_t> mutation_skip_table(double rate, std::uint32_t genes);
-// 1 / log2(1 - rate) for the rate a table's first threshold holds, 0 where that is not finite: the kernels'
-// first guess of a skip, which they then check against the table (kernels/ga_ops.h).
-float mutation_skip_scale(std::uint32_t first_threshold);
+// round(rate x 2^24): a gene mutates when its 24-bit decision word is below it (kernels/ga_ops.h ga_mutated),
+// an integer so that every backend mutates the same genes; rates 0 and 1 are exact, others within 2^-25.
+std::uint32_t mutation_threshold(double rate);
 
 // One child of one generation: it overwrites slot `chromosome` of its population with the offspring of the
 // survivors `father` and `mother`. Children 2i and 2i+1 of a population are siblings: the same pair, the same

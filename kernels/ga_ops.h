@@ -21,8 +21,7 @@
 //   GA_GENE(slot, g)              lane_float: gene g (uint) of the chromosome in `slot` (lane_uint)
 //   GA_STORE_GENE(slot, g, value, mask)   gene g of `slot` = value, in the lanes where mask holds
 //   PROBLEM_DATA(i)               float: value i of the population's data row (the walk: base pose, then originals)
-//   GA_MUTATION_THRESHOLD(i)      uint: entry i (uint) of the population's mutation table (host/backend.cpp's
-//                                 mutation_skip_table); the kernels read entry 0, round(rate * 2^31)
+//   GA_MUTATION_THRESHOLD         uint: the population's round(rate * 2^24) (host/backend.hpp mutation_threshold)
 //   GA_GENE_RANGE(t)              lane_float: m_t (t uint), the population's range of genes i with
 //                                 i % GA_TRANSFORMS = t: initial and mutated genes are uniform in [-m_t, m_t)
 //   GA_CONTEXT_PARAM, GA_CONTEXT_ARG   how the data reaches the functions (nothing in GLSL)
@@ -63,10 +62,6 @@ KERNEL_FN lane_float ga_mutated(lane_float gene, lane_uint value_word, lane_uint
     lane_uint decision = (decision_high << 8u) | (value_word & 0xFFu);
     return lane_select(decision < threshold, philox_symmetric(value_word, range), gene);
 }
-
-// The per-gene mutation threshold on 24-bit words: the table's first entry, round(rate * 2^31) (P(skip <= 0),
-// host/backend.cpp), rounded to 24 bits, so the rate is exact to 2^-25 and rates 0 and 1 stay exact.
-KERNEL_FN uint ga_mutation_threshold(uint first_entry) { return (first_entry + 64u) >> 7u; }
 
 // Block `block` of a pair's draws: two crossover cuts, or uniform-crossover masks, in order.
 KERNEL_FN PhiloxBlock ga_pair_block(GaUniforms u, lane_uint pair_index, uint block) {
@@ -118,7 +113,7 @@ KERNEL_FN void ga_breed_pair(GA_CONTEXT_PARAM GaUniforms u, GaPair pair, KERNEL_
     }
     lane_uint crossover_mask = lanes_u(0u);
     PhiloxBlock stream = ga_gene_stream(u, pair.index);
-    uint threshold = ga_mutation_threshold(GA_MUTATION_THRESHOLD(0u));
+    uint threshold = GA_MUTATION_THRESHOLD;
     ProblemCost first_running;
     ProblemCost second_running;
     problem_start(GA_CONTEXT_ARG first_running);

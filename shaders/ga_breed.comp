@@ -26,20 +26,18 @@ layout(std430, binding = 1) readonly buffer TargetRowOf { uint target_row_of[]; 
 // to write (bit 0 first, bit 1 second).
 layout(std430, binding = 2) readonly buffer Pairs { uvec4 pairs[]; };
 // Per population two uvec4: mating, blend rate bits (negative: drawn per gene), gene range table offset,
-// mutation table offset; then the population's random stream (its index across every process of an island model) and the bits
-// of its mutation_skip_scale().
+// mutation threshold (host/backend.hpp mutation_threshold); then the population's random stream (its index across
+// every process of an island model).
 layout(std430, binding = 3) readonly buffer Settings { uvec4 settings[]; };
-// Per setting, GENES thresholds: the mutation skip k is the number of entries <= a 31-bit word.
-layout(std430, binding = 4) readonly buffer MutationSkips { uint mutation_skips[]; };
 // Written by the host each generation (kernels/dispatch.h).
-layout(std430, binding = 5) readonly buffer Dispatch { GaBreedDispatch dispatch; };
+layout(std430, binding = 4) readonly buffer Dispatch { GaBreedDispatch dispatch; };
 // Per setting, TRANSFORMS gene ranges m_t.
-layout(std430, binding = 6) readonly buffer GeneRanges { float gene_ranges[]; };
+layout(std430, binding = 5) readonly buffer GeneRanges { float gene_ranges[]; };
 
 layout(push_constant) uniform Push { GaBreedPush push; };
 
 uint target_row;       // the first float of the population's data row
-uint mutation_table;   // the offset of its mutation thresholds
+uint mutation_threshold;
 uint range_table;      // the offset of its gene ranges
 
 uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TILE_WIDTH, g, GENES, TILE_WIDTH); }
@@ -51,7 +49,7 @@ uint gene_at(uint slot, uint g) { return gene_index(slot / TILE_WIDTH, slot % TI
 #define GA_GENE(slot, g) Floats(push.genes).values[gene_at(slot, g)]
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) Floats(push.genes).values[gene_at(slot, g)] = value
 #define PROBLEM_DATA(i) targets[target_row + (i)]
-#define GA_MUTATION_THRESHOLD(i) mutation_skips[mutation_table + (i)]
+#define GA_MUTATION_THRESHOLD mutation_threshold
 #define GA_GENE_RANGE(t) gene_ranges[range_table + (t)]
 #define GA_CONTEXT_PARAM
 #define GA_CONTEXT_ARG
@@ -82,7 +80,7 @@ void main() {
     u.key_y = push.key_high;
     u.generation = dispatch.generation;
     target_row = target_row_of[population] * ROW_FLOATS;
-    mutation_table = setting.w;
+    mutation_threshold = setting.w;
 
     float first_cost;
     float second_cost;

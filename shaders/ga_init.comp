@@ -37,11 +37,8 @@ uint range_table;
 #define GA_GENE(slot, g) genes[gene_index((slot) / TILE_WIDTH, (slot) % TILE_WIDTH, g, GENES, TILE_WIDTH)]
 #define GA_STORE_GENE(slot, g, value, mask) if (mask) GA_GENE(slot, g) = value
 #define PROBLEM_DATA(i) targets[target_row + (i)]
-#define GA_MUTATION_THRESHOLD(i) 0u
+#define GA_MUTATION_THRESHOLD 0u
 #define GA_GENE_RANGE(t) gene_ranges[range_table + (t)]
-#define GA_OVERLAY_CLEAR(child)
-#define GA_OVERLAY_STORE(child, g, bits, mask)
-#define GA_OVERLAY_LOAD(child, g) GA_NOT_MUTATED
 #define GA_CONTEXT_PARAM
 #define GA_CONTEXT_ARG
 #include "ga_ops.h"

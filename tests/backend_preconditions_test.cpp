@@ -30,9 +30,8 @@ std::unique_ptr<pe::Batch> ready_batch(pe::Backend& backend) {
     backend.write_genes(*batch, pe::test::random_genes(kShape, 9));
     pe::GaParameters parameters;
     parameters.seed = 7;
-    parameters.mutation_skips = pe::mutation_skip_table(0.1, kShape.genes);
     parameters.gene_ranges.assign(6, 2.0f);
-    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({pe::Mating::blend, -1.0f, 0, 0, p});
+    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({pe::Mating::blend, -1.0f, 0, pe::mutation_threshold(0.1), p});
     backend.set_ga_parameters(*batch, parameters);
     return batch;
 }

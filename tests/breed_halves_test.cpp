@@ -36,9 +36,8 @@ Bred ready_batch(pe::Backend& backend) {
     backend.write_genes(*bred.batch, pe::test::random_genes(kShape, 9));
     pe::GaParameters parameters;
     parameters.seed = 7;
-    parameters.mutation_skips = pe::mutation_skip_table(0.1, kShape.genes);
     parameters.gene_ranges.assign(6, 2.0f);
-    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({pe::Mating::blend, -1.0f, 0, 0, p});
+    for (std::uint32_t p = 0; p < kShape.populations; ++p) parameters.populations.push_back({pe::Mating::blend, -1.0f, 0, pe::mutation_threshold(0.1), p});
     backend.set_ga_parameters(*bred.batch, parameters);
     for (std::uint32_t p = 0; p < kShape.populations; ++p)
         for (std::uint32_t j = 0; j < 4; ++j) bred.children.push_back({p, 4 + j, j / 2, 2 + j / 2, j});

@@ -62,10 +62,10 @@ struct Outcome {
 pe::GaParameters parameters_for(const Case& c) {
     pe::GaParameters parameters;
     parameters.seed = 0x1234567890ull + c.shape.genes;
-    parameters.mutation_skips = pe::mutation_skip_table(c.mutation_rate, c.shape.genes);
     // Every population and transform its own gene range.
     for (std::uint32_t p = 0; p < c.shape.populations; ++p) {
-        parameters.populations.push_back({pe::Mating(c.mating), c.blend_rate, p * c.transforms, 0, 40 + 3 * p});
+        parameters.populations.push_back(
+            {pe::Mating(c.mating), c.blend_rate, p * c.transforms, pe::mutation_threshold(c.mutation_rate), 40 + 3 * p});
         for (std::uint32_t t = 0; t < c.transforms; ++t) parameters.gene_ranges.push_back(2.5f + p + 0.75f * t);
     }
     return parameters;

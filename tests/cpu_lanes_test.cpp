@@ -32,11 +32,10 @@ Family breed_with(const LaneKernels& kernels, bool walk, std::uint32_t mating, f
     for (float& g : family.genes) g = value(rng);
     std::vector<float> row(transforms + genes);
     for (float& r : row) r = 10.0f * value(rng);
-    const std::vector<std::uint32_t> thresholds = pe::mutation_skip_table(0.1, genes);
     const std::vector<float> ranges = {3.0f, 0.5f, 3.0f, 7.0f, 3.0f, 1.0f};
-    const pe::cpu_lanes::PopulationView view{family.genes.data(), row.data(), thresholds.data(), ranges.data(),
-                                             genes, transforms, 0};
-    const pe::cpu_lanes::PopulationDraws draws{mating, blend_rate, 5, pe::mutation_skip_scale(thresholds[0]), 99, 4};
+    const pe::cpu_lanes::PopulationView view{family.genes.data(), row.data(), ranges.data(), genes, transforms, 0,
+                                             pe::mutation_threshold(0.1)};
+    const pe::cpu_lanes::PopulationDraws draws{mating, blend_rate, 5, 99, 4};
     std::vector<pe::BredPair> pairs;
     for (std::uint32_t k = 0; k < 20; ++k) pairs.push_back({0, 24 + 2 * k, 25 + 2 * k, k % 24, (7 * k + 3) % 24, k, k != 3, true});
     family.costs.resize(2 * pairs.size());

@@ -145,8 +145,7 @@ TEST_F(Faults, GaPopulationOverTheLargestBufferIsAResourceError) {
     unsetenv("POPENGINE_CAP_ALLOCATION_BYTES");
     pe::GaParameters parameters;
     parameters.seed = 1;
-    parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
-    parameters.populations = {{pe::Mating::two_point, -1.0f, 0, 0}};
+    parameters.populations = {{pe::Mating::two_point, -1.0f, 0, pe::mutation_threshold(0.05)}};
     parameters.gene_ranges.assign(6, 1.0f);
     try {
         vulkan->set_ga_parameters(*batch, parameters);   // refused when the GA is set up, before any work

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "backend.hpp"
+#include "errors.hpp"
 #include "kernel_math.hpp"
 #include "test_support.hpp"
 
@@ -35,8 +36,7 @@ Family breed_family(pe::Backend& backend, pe::Mating mating, float blend_rate, d
     backend.write_genes(*family.batch, genes);
     pe::GaParameters parameters;
     parameters.seed = seed;
-    parameters.populations = {{mating, blend_rate, 0, 0}};
-    parameters.mutation_skips = pe::mutation_skip_table(mutation_rate, kGenes);
+    parameters.populations = {{mating, blend_rate, 0, pe::mutation_threshold(mutation_rate)}};
     parameters.gene_ranges.assign(kGenes, 100.0f);
     backend.set_ga_parameters(*family.batch, parameters);
     const ChildRecord children[] = {{0, 2, 0, 1, 0}, {0, 3, 0, 1, 1}};
@@ -101,8 +101,7 @@ TEST(GaKernels, TwoPointCrossoverOfShortChromosomes) {
             backend->write_genes(*batch, parents);
             pe::GaParameters parameters;
             parameters.seed = 5;
-            parameters.populations = {{pe::Mating::two_point, -1.0f, 0, 0}};
-            parameters.mutation_skips = pe::mutation_skip_table(0.0, genes);
+            parameters.populations = {{pe::Mating::two_point, -1.0f, 0, pe::mutation_threshold(0.0)}};
             parameters.gene_ranges = {1.0f};
             backend->set_ga_parameters(*batch, parameters);
             const ChildRecord children[] = {{0, 2, 0, 1, 0}, {0, 3, 0, 1, 1}};
@@ -175,8 +174,7 @@ std::vector<float> children_of_equal_parents(pe::Backend& backend, const EqualPa
     backend.write_genes(*batch, std::vector<float>(shape.chromosome_count() * setup.genes, setup.parent_gene));
     pe::GaParameters parameters;
     parameters.seed = setup.seed;
-    parameters.populations = {{pe::Mating::blend, -1.0f, 0, 0}};
-    parameters.mutation_skips = pe::mutation_skip_table(setup.rate, setup.genes);
+    parameters.populations = {{pe::Mating::blend, -1.0f, 0, pe::mutation_threshold(setup.rate)}};
     parameters.gene_ranges = setup.ranges;
     parameters.gene_ranges.resize(setup.transforms, setup.ranges.back());
     backend.set_ga_parameters(*batch, parameters);
@@ -301,8 +299,7 @@ TEST(GaKernels, InitialGenesStayInTheirTransformsRange) {
         auto batch = backend->create_batch(shape, pe::test::random_targets(1, genes, transforms, 1, 9));
         pe::GaParameters parameters;
         parameters.seed = 4;
-        parameters.populations = {{pe::Mating::blend, -1.0f, 0, 0}};
-        parameters.mutation_skips = pe::mutation_skip_table(0.05, genes);
+        parameters.populations = {{pe::Mating::blend, -1.0f, 0, pe::mutation_threshold(0.05)}};
         parameters.gene_ranges = ranges;
         backend->set_ga_parameters(*batch, parameters);
         std::vector<std::uint32_t> chosen(n);
@@ -314,16 +311,12 @@ TEST(GaKernels, InitialGenesStayInTheirTransformsRange) {
     }
 }
 
-TEST(GaKernels, MutationSkipTableEdges) {
-    const std::vector<std::uint32_t> never = pe::mutation_skip_table(0.0, 10);
-    const std::vector<std::uint32_t> always = pe::mutation_skip_table(1.0, 10);
-    for (std::uint32_t k = 0; k < 10; ++k) {
-        EXPECT_EQ(never[k], 0u);             // every 31-bit word is >= 0: skip past the last gene
-        EXPECT_EQ(always[k], 1u << 31);      // no 31-bit word reaches 2^31: skip nothing
-    }
-    const std::vector<std::uint32_t> half = pe::mutation_skip_table(0.5, 3);
-    EXPECT_EQ(half[0], 1u << 30);            // P(skip <= 0) = 0.5
-    EXPECT_EQ(half[1], 3u << 29);            // P(skip <= 1) = 0.75
+TEST(GaKernels, MutationThresholdEdges) {
+    EXPECT_EQ(pe::mutation_threshold(0.0), 0u);          // no 24-bit word is below 0: never
+    EXPECT_EQ(pe::mutation_threshold(1.0), 1u << 24);    // every 24-bit word is below 2^24: always
+    EXPECT_EQ(pe::mutation_threshold(0.5), 1u << 23);
+    EXPECT_EQ(pe::mutation_threshold(0.05), 838861u);    // 0.05 x 16777216 = 838860.8
+    EXPECT_THROW(pe::mutation_threshold(1.5), pe::InputError);
 }
 
 }  // namespace

@@ -66,18 +66,16 @@ public:
 cpu_lanes::PopulationView view_of(CpuBatch& batch, std::uint32_t population) {
     const Targets& targets = batch.targets();
     const bool set = !batch.ga.populations.empty();
-    const std::uint32_t table = set ? batch.ga.populations[population].mutation_table : 0;
     const float* ranges = set ? batch.ga.gene_ranges.data() + batch.ga.populations[population].gene_range_table : nullptr;
     return {batch.genes.data() + batch.layout().gene(population, 0, 0),
             targets.rows.data() + std::uint64_t(targets.row_of_population[population]) * targets.row_stride(),
-            batch.ga.mutation_skips.data() + table, ranges, batch.layout().genes, targets.transforms,
-            static_cast<std::uint32_t>(targets.cost)};
+            ranges, batch.layout().genes, targets.transforms, static_cast<std::uint32_t>(targets.cost),
+            set ? batch.ga.populations[population].mutation_threshold : 0};
 }
 
 cpu_lanes::PopulationDraws draws_of(const CpuBatch& batch, std::uint32_t population, std::uint32_t generation) {
     const PopulationGaSettings& s = batch.ga.populations[population];
-    const float skip_scale = mutation_skip_scale(batch.ga.mutation_skips[s.mutation_table]);
-    return {kernel_mating(s.mating), s.blend_rate, s.random_stream, skip_scale, batch.ga.seed, generation};
+    return {kernel_mating(s.mating), s.blend_rate, s.random_stream, batch.ga.seed, generation};
 }
 
 // Runs of at most kCpuLanes consecutive items of one population: (population, first item, count).

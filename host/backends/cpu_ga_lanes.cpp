@@ -125,7 +125,7 @@ KERNEL_FN void tile_store(float* tile, std::uint32_t g, lane_uint columns, lane_
 // Every lane stores into the tile; stage_out writes only the rows whose lanes are masked in.
 #define GA_STORE_GENE(slot, g, value, mask) (static_cast<void>(mask), tile_store(ctx.children, g, slot, value))
 #define PROBLEM_DATA(i) ctx.view.data_row[i]
-#define GA_MUTATION_THRESHOLD(i) ctx.view.thresholds[i]
+#define GA_MUTATION_THRESHOLD ctx.view.mutation_threshold
 #define GA_GENE_RANGE(t) lanes_f(ctx.view.gene_ranges[t])
 #include "ga_ops.h"
 

@@ -15,18 +15,17 @@ inline constexpr std::uint32_t kCpuLanes = 16;
 struct PopulationView {
     float* genes;
     const float* data_row;               // the problem's data (the walk: base pose, then originals)
-    const std::uint32_t* thresholds;     // its mutation table
     const float* gene_ranges;            // its m_t, one per transform
     std::uint32_t genes_per_chromosome;
     std::uint32_t transforms;
     std::uint32_t cost_kind;
+    std::uint32_t mutation_threshold;    // mutation_threshold() of its rate
 };
 
 struct PopulationDraws {
     std::uint32_t mating;
     float blend_rate;
     std::uint32_t random_stream;
-    float skip_scale;   // mutation_skip_scale() of its mutation table
     std::uint64_t seed;
     std::uint32_t generation;
 };

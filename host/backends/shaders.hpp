@@ -42,7 +42,7 @@ struct ProblemShaders {
     explicit ProblemShaders(const ProblemKernels& problem)
         : cost{"cost.comp", problem.cost, 4, sizeof(CostPush)},
           initial{"ga_init.comp", problem.initial, 7, sizeof(GaInitPush)},
-          breed{"ga_breed.comp", problem.breed, 7, sizeof(GaBreedPush)} {}
+          breed{"ga_breed.comp", problem.breed, 6, sizeof(GaBreedPush)} {}
     vk::Shader cost;
     vk::Shader initial;
     vk::Shader breed;

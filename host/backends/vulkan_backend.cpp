@@ -178,14 +178,9 @@ void VulkanBackend::set_ga_parameters(Batch& batch, const GaParameters& paramete
     std::vector<std::uint32_t> settings;
     for (const PopulationGaSettings& s : parameters.populations) {
         settings.insert(settings.end(), {kernel_mating(s.mating), std::bit_cast<std::uint32_t>(s.blend_rate),
-                                         s.gene_range_table, s.mutation_table,
-                                         s.random_stream,
-                                         std::bit_cast<std::uint32_t>(
-                                             mutation_skip_scale(parameters.mutation_skips[s.mutation_table])),
-                                         0, 0});
+                                         s.gene_range_table, s.mutation_threshold, s.random_stream, 0, 0, 0});
     }
     vb.ga_settings = upload_buffer(settings.data(), settings.size() * 4);
-    vb.mutation_skips = upload_buffer(parameters.mutation_skips.data(), parameters.mutation_skips.size() * 4);
     vb.gene_ranges = upload_buffer(parameters.gene_ranges.data(), parameters.gene_ranges.size() * 4);
     vb.chosen = vk::Buffer(context_, batch.layout().slots() * 4, vk::MemoryUse::upload);
 

@@ -50,7 +50,6 @@ public:
     // The GA's, made by set_ga_parameters.
     GaParameters ga;
     vk::Buffer ga_settings;
-    vk::Buffer mutation_skips;
     vk::Buffer gene_ranges;
     vk::Buffer chosen;                          // write_initial_population's candidate per slot
     PairRecords children;                       // a region per chunk

@@ -103,7 +103,6 @@ std::unique_ptr<vk::Sequence> VulkanBackend::record_breed(const VulkanBatch& bat
             {&batch.row_of_population},
             batch.children.binding(k),
             {&batch.ga_settings},
-            {&batch.mutation_skips},
             {&half.dispatch, k * batch.dispatch_stride, sizeof(shaders::GaBreedDispatch)},
             {&batch.gene_ranges}};
         sequence->dispatch_indirect(pipeline, bindings, &push, half.dispatch, k * batch.dispatch_stride);

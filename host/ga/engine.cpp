@@ -94,10 +94,10 @@ std::uint32_t Engine::stream_of(std::uint32_t population) const {
 void Engine::set_parameters(const std::vector<float>& gene_ranges) {
     GaParameters parameters;
     parameters.seed = config_.seed;
-    parameters.mutation_skips = mutation_skip_table(config_.mutation_rate, batch_->shape().genes);
     parameters.gene_ranges = gene_ranges;
     for (std::uint32_t p = 0; p < batch_->shape().populations; ++p) {
-        parameters.populations.push_back({setting_of(p).mating, config_.blend_rate, 0, 0, stream_of(p)});
+        parameters.populations.push_back(
+            {setting_of(p).mating, config_.blend_rate, 0, mutation_threshold(config_.mutation_rate), stream_of(p)});
     }
     backend_.set_ga_parameters(*batch_, parameters);
 }
