@@ -2,6 +2,9 @@
 // refusal of impossible configurations, and ga::Engine driven step by step.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "errors.hpp"
 #include "ga/engine.hpp"
 #include "ga/ga.hpp"
@@ -183,6 +186,31 @@ TEST(GaEngine, ResumesFromACheckpointWrittenBetweenSteps) {
         while (!resumed.done()) resumed.step();
         expect_identical_populations(whole.result(), resumed.result());
     }
+}
+
+// Engine::population: a population's genes and costs slot by slot, each cost the sphere's sum of squares of its
+// genes (the formula in double: the kernel sums in float), the best of them the population's best cost.
+TEST(GaEngine, APopulationsChromosomesCostWhatItsCostsSay) {
+    auto cpu = pe::make_cpu_backend(0);
+    Config config = small_config(Layout::whole_motion);
+    config.settings.resize(2);
+    const pe::ga::Problem sphere = pe::ga::benchmark_problem("sphere", 5);
+    pe::ga::Engine engine(*cpu, sphere, config);
+    while (!engine.done()) engine.step();
+    ASSERT_EQ(engine.populations(), 4u);   // settings x trials
+    const pe::ga::Result result = engine.result();
+    for (std::uint32_t p = 0; p < engine.populations(); ++p) {
+        const pe::ga::Engine::Chromosomes chromosomes = engine.population(p);
+        ASSERT_EQ(chromosomes.genes.size(), std::size_t(config.population) * sphere.genes);
+        ASSERT_EQ(chromosomes.costs.size(), config.population);
+        for (std::uint32_t c = 0; c < config.population; ++c) {
+            double sum = 0;
+            for (std::uint32_t g = 0; g < sphere.genes; ++g) sum += std::pow(double(chromosomes.genes[c * sphere.genes + g]), 2);
+            EXPECT_NEAR(chromosomes.costs[c], sum, 1e-5 * sum + 1e-6) << "population " << p << " chromosome " << c;
+        }
+        EXPECT_EQ(*std::min_element(chromosomes.costs.begin(), chromosomes.costs.end()), result.populations[p].best_cost);
+    }
+    EXPECT_THROW(engine.population(4), pe::InputError);
 }
 
 }  // namespace

@@ -363,6 +363,16 @@ void Engine::checkpoint(const std::string& path) const {
     write_checkpoint(path, state);
 }
 
+std::uint32_t Engine::populations() const { return batch_->shape().populations; }
+
+Engine::Chromosomes Engine::population(std::uint32_t p) const {
+    if (p >= populations())
+        throw InputError("ga: no population " + std::to_string(p) + ": the batch holds " + std::to_string(populations()));
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> slots;
+    for (std::uint32_t c = 0; c < config_.population; ++c) slots.push_back({p, c});
+    return {backend_.read_chromosomes(*batch_, slots), states_[p].costs};
+}
+
 // A run's trial: its problems' best islands, their costs averaged over its clusters.
 TrialResult Engine::trial_result(std::uint32_t run, const std::vector<std::uint32_t>& representative) const {
     TrialResult trial;

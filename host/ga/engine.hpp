@@ -120,6 +120,15 @@ public:
     void checkpoint(const std::string& path) const;
     // The trials as they stand: the learnt motions need one download of each problem's best chromosome.
     Result result() const;
+    // The batch's populations, P (this file's head says which is which).
+    std::uint32_t populations() const;
+    // Population p's chromosomes in slot order, for a caller's own look at them (the Python module's): genes
+    // [chromosome][gene], one download of N x G floats, and their costs. InputError for p >= populations().
+    struct Chromosomes {
+        std::vector<float> genes;
+        std::vector<float> costs;
+    };
+    Chromosomes population(std::uint32_t p) const;
 
 private:
     struct MigrationPlan;
