@@ -1,6 +1,7 @@
-# The Python module `popengine` (pybind11; NumPy arrays out): python/module.cpp over the library and the CLI's own
-# code (popengine_cli: its flag tables and checks, the reference loading, the main job), so the module accepts,
-# refuses and runs exactly what the command line does. Built where pybind11 and Python 3's headers are found
+# The Python module `popengine` (pybind11; NumPy arrays out): the library's own API (engine.cpp, problems.cpp,
+# config_keywords.cpp) and, in module.cpp, the CLI's commands over its own code (popengine_cli: its flag tables
+# and checks, the reference loading, the main job), so those accept, refuse and run exactly what the command
+# line does. Built where pybind11 and Python 3's headers are found
 # (scripts/install-deps.sh installs Debian's), skipped with a message elsewhere.
 
 # Debian's pybind11, NumPy and pytest are built for Debian's interpreter; a python3 earlier on PATH (pyenv, a
@@ -26,13 +27,17 @@ if(TARGET popengine_mpi)
 endif()
 
 # NO_EXTRAS: no link-time optimisation, which would recompile the kernels' callers with other flags.
-pybind11_add_module(popengine_python NO_EXTRAS module.cpp)
+pybind11_add_module(popengine_python NO_EXTRAS module.cpp results.cpp problems.cpp config_keywords.cpp engine.cpp)
 set_target_properties(popengine_python PROPERTIES OUTPUT_NAME popengine)
 target_link_libraries(popengine_python PRIVATE popengine_cli)
 
 # Debian's layout, version-independent; the README's PYTHONPATH line names it.
 set(POPENGINE_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING "where cmake --install puts the Python module, under the prefix")
 install(TARGETS popengine_python LIBRARY DESTINATION ${POPENGINE_PYTHON_INSTALL_DIR} COMPONENT python)
+# The type stubs beside the module, in the build's folder as in the prefix, where type checkers look for them.
+add_custom_command(TARGET popengine_python POST_BUILD
+                   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/popengine.pyi $<TARGET_FILE_DIR:popengine_python>)
+install(FILES popengine.pyi DESTINATION ${POPENGINE_PYTHON_INSTALL_DIR} COMPONENT python)
 
 # One ctest entry per tests/python/test_*.py, run by Debian's pytest with the module built here first on the path
 # and validation on, as the C++ suites. Any non-zero pytest status fails, 5 (no test collected) included.
