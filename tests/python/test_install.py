@@ -1,4 +1,5 @@
-# popengine imported from an install prefix, as the README's Python section says: its commands, run as written.
+# popengine imported from an install prefix, as the README's Python section says: its commands and its Engine
+# example, run as written.
 import json
 import os
 import re
@@ -34,12 +35,14 @@ def test_the_readme_example_runs_from_the_install_prefix(build_dir, tmp_path):
                           capture_output=True, text=True)
     module_file, *printed = done.stdout.strip().splitlines()
     assert Path(module_file).is_relative_to(home), module_file
-    assert printed and printed[0].startswith("cpu"), done.stdout
+    assert printed[:4] == [f"generation {g}" for g in (25, 50, 75, 100)], done.stdout
+    assert printed[4].startswith("cpu") and printed[-1].endswith("(4, 25, 6) population 0: (320, 6) (320,)"), done.stdout
 
-    # The installed module computes what the build's does.
+    # The installed module, and its stubs beside it, are the build's.
     prefix_path = re.search(r"PYTHONPATH=(\S+)", shell).group(1).replace("$HOME", str(home)).strip('"')
-    code = ("import json, popengine; r = popengine.ga(backend='cpu', population=24, mi=5, seed=9); "
-            "print(json.dumps(r['cost'].tolist()))")
+    assert (Path(prefix_path) / "popengine.pyi").read_text() == Path(popengine.__file__).with_name("popengine.pyi").read_text()
+    code = ("import json, popengine; e = popengine.Engine(popengine.Backend('cpu'), popengine.walk(), population=24, "
+            "max_generations=5, seed=9); print(json.dumps(e.run()['cost'].tolist()))")
     installed = subprocess.run([sys.executable, "-c", code], env=dict(env, PYTHONPATH=prefix_path), check=True,
                                capture_output=True, text=True)
     here = popengine.ga(backend="cpu", population=24, mi=5, seed=9)
