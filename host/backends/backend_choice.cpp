@@ -3,9 +3,9 @@
 #include <iterator>
 #include <ostream>
 
-#include "backend.hpp"
-#include "errors.hpp"
-#include "vulkan/context.hpp"
+#include "../backend.hpp"
+#include "../errors.hpp"
+#include "../vulkan/context.hpp"
 
 namespace pe {
 

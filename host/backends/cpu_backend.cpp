@@ -10,13 +10,13 @@
 #include <sstream>
 #include <thread>
 
-#include "backend.hpp"
-#include "backends/cpu_ga_lanes.hpp"
-#include "backends/op_recorder.hpp"
-#include "backends/ql_learners.hpp"
-#include "errors.hpp"
-#include "kernel_math.hpp"
-#include "thread_pool.hpp"
+#include "../backend.hpp"
+#include "cpu_ga_lanes.hpp"
+#include "op_recorder.hpp"
+#include "ql_learners.hpp"
+#include "../errors.hpp"
+#include "../kernel_math.hpp"
+#include "../thread_pool.hpp"
 
 namespace pe {
 namespace {

@@ -1,10 +1,10 @@
 // Which build of the lane kernels this CPU runs, decided once.
-#include "backends/cpu_ga_lanes.hpp"
+#include "cpu_ga_lanes.hpp"
 
 #include <iterator>
 #include <string>
 
-#include "errors.hpp"
+#include "../errors.hpp"
 
 namespace pe::cpu_lanes {
 

@@ -4,8 +4,8 @@
 #pragma once
 #include <cstdint>
 
-#include "backend.hpp"
-#include "problem_kernels.hpp"
+#include "../backend.hpp"
+#include "../problem_kernels.hpp"
 
 namespace pe::cpu_lanes {
 

@@ -7,10 +7,10 @@
 #include <chrono>
 #include <string>
 
-#include "backends/ql_learners.hpp"
-#include "errors.hpp"
-#include "kernel_math.hpp"
-#include "thread_pool.hpp"
+#include "ql_learners.hpp"
+#include "../errors.hpp"
+#include "../kernel_math.hpp"
+#include "../thread_pool.hpp"
 
 namespace pe {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-#include "backend.hpp"
+#include "../backend.hpp"
 
 namespace pe {
 

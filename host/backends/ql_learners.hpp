@@ -1,6 +1,6 @@
 // Backend::start_ql of both backends: the CPU's threaded over learners, the Vulkan device's one submit a call.
 #pragma once
-#include "backend_ql.hpp"
+#include "../backend_ql.hpp"
 
 namespace pe {
 class ThreadPool;

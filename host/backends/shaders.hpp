@@ -3,9 +3,9 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "kernel_math.hpp"
-#include "problem_kernels.hpp"
-#include "vulkan/context.hpp"
+#include "../kernel_math.hpp"
+#include "../problem_kernels.hpp"
+#include "../vulkan/context.hpp"
 
 namespace pe::spirv {
 extern const std::span<const std::uint32_t> philox_fill;

@@ -1,6 +1,6 @@
 // The Vulkan backend's batches: their buffers, costs and initial population, and what the backend says of its
 // device (vulkan_backend.hpp has the whole of it).
-#include "backends/vulkan_backend.hpp"
+#include "vulkan_backend.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -8,8 +8,8 @@
 #include <cstring>
 #include <sstream>
 
-#include "backends/ql_learners.hpp"
-#include "errors.hpp"
+#include "ql_learners.hpp"
+#include "../errors.hpp"
 
 namespace pe {
 namespace {

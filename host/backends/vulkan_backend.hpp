@@ -10,13 +10,13 @@
 #include <span>
 #include <vector>
 
-#include "backend.hpp"
-#include "backends/op_recorder.hpp"
-#include "backends/shaders.hpp"
-#include "backends/vulkan_batch_plan.hpp"
-#include "thread_pool.hpp"
-#include "tile_plan.hpp"
-#include "vulkan/context.hpp"
+#include "../backend.hpp"
+#include "op_recorder.hpp"
+#include "shaders.hpp"
+#include "vulkan_batch_plan.hpp"
+#include "../thread_pool.hpp"
+#include "../tile_plan.hpp"
+#include "../vulkan/context.hpp"
 
 namespace pe {
 

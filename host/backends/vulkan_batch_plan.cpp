@@ -1,11 +1,11 @@
-#include "backends/vulkan_batch_plan.hpp"
+#include "vulkan_batch_plan.hpp"
 
 #include <algorithm>
 
 #include <string>
 
-#include "backend.hpp"
-#include "errors.hpp"
+#include "../backend.hpp"
+#include "../errors.hpp"
 
 namespace pe {
 namespace {

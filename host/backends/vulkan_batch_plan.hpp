@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "batch.hpp"
-#include "tile_plan.hpp"
-#include "vulkan/context.hpp"
+#include "../batch.hpp"
+#include "../tile_plan.hpp"
+#include "../vulkan/context.hpp"
 
 namespace pe {
 

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "backends/vulkan_backend.hpp"
-#include "errors.hpp"
+#include "vulkan_backend.hpp"
+#include "../errors.hpp"
 
 namespace pe {
 

@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "errors.hpp"
-#include "backends/ql_learners.hpp"
-#include "kernel_math.hpp"
-#include "vulkan/context.hpp"
+#include "../errors.hpp"
+#include "ql_learners.hpp"
+#include "../kernel_math.hpp"
+#include "../vulkan/context.hpp"
 
 namespace pe::spirv {
 extern const std::span<const std::uint32_t> ql;

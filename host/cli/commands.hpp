@@ -1,7 +1,7 @@
 #pragma once
 #include <vector>
 
-#include "cli/flags.hpp"
+#include "flags.hpp"
 
 namespace pe::cli {
 

@@ -1,11 +1,11 @@
-#include "cli/common_flags.hpp"
+#include "common_flags.hpp"
 
 #include <cmath>
 #include <iostream>
 #include <sstream>
 
-#include "errors.hpp"
-#include "motion/bundled.hpp"
+#include "../errors.hpp"
+#include "../motion/bundled.hpp"
 
 namespace pe::cli {
 

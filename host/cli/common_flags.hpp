@@ -4,13 +4,13 @@
 #include <optional>
 #include <vector>
 
-#include "backend.hpp"
-#include "cli/flags.hpp"
-#include "cli/json.hpp"
-#include "cli/output_paths.hpp"
-#include "motion/bvh.hpp"
-#include "motion/gait.hpp"
-#include "motion/reference.hpp"
+#include "../backend.hpp"
+#include "flags.hpp"
+#include "json.hpp"
+#include "output_paths.hpp"
+#include "../motion/bvh.hpp"
+#include "../motion/gait.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe::cli {
 

@@ -7,10 +7,10 @@
 #include <iostream>
 #include <numbers>
 
-#include "backend.hpp"
-#include "cli/commands.hpp"
-#include "cli/flags.hpp"
-#include "kernel_math.hpp"
+#include "../backend.hpp"
+#include "commands.hpp"
+#include "flags.hpp"
+#include "../kernel_math.hpp"
 
 namespace pe::cli {
 namespace {

@@ -1,8 +1,8 @@
 #include <iostream>
 
-#include "cli/commands.hpp"
-#include "cli/flags.hpp"
-#include "device_diagnostics.hpp"
+#include "commands.hpp"
+#include "flags.hpp"
+#include "../device_diagnostics.hpp"
 
 namespace pe::cli {
 

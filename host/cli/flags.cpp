@@ -1,10 +1,10 @@
-#include "cli/flags.hpp"
+#include "flags.hpp"
 
 #include <charconv>
 #include <cmath>
 #include <sstream>
 
-#include "errors.hpp"
+#include "../errors.hpp"
 
 namespace pe::cli {
 namespace {

@@ -6,17 +6,17 @@
 #include <iostream>
 #include <memory>
 
-#include "checkpoint_file.hpp"
-#include "cli/commands.hpp"
-#include "cli/common_flags.hpp"
-#include "cli/ga_output.hpp"
-#include "cli/output_paths.hpp"
-#include "errors.hpp"
-#include "ga/ga.hpp"
-#include "motion/bvh.hpp"
-#include "temporary_files.hpp"
+#include "../checkpoint_file.hpp"
+#include "commands.hpp"
+#include "common_flags.hpp"
+#include "ga_output.hpp"
+#include "output_paths.hpp"
+#include "../errors.hpp"
+#include "../ga/ga.hpp"
+#include "../motion/bvh.hpp"
+#include "../temporary_files.hpp"
 #if POPENGINE_HAVE_MPI
-#include "mpi/mpi_exchange.hpp"
+#include "../mpi/mpi_exchange.hpp"
 #endif
 
 namespace pe::cli {

@@ -1,10 +1,10 @@
-#include "cli/ga_output.hpp"
+#include "ga_output.hpp"
 
 #include <cmath>
 #include <iomanip>
 
-#include "cli/json.hpp"
-#include "motion/bvh.hpp"
+#include "json.hpp"
+#include "../motion/bvh.hpp"
 
 namespace pe::cli {
 namespace {

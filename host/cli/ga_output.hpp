@@ -4,11 +4,11 @@
 #include <optional>
 #include <string>
 
-#include "backend.hpp"
-#include "cli/flags.hpp"
-#include "cli/json.hpp"
-#include "ga/ga.hpp"
-#include "ga/problem.hpp"
+#include "../backend.hpp"
+#include "flags.hpp"
+#include "json.hpp"
+#include "../ga/ga.hpp"
+#include "../ga/problem.hpp"
 
 namespace pe::cli {
 

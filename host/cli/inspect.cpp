@@ -5,14 +5,14 @@
 #include <iostream>
 #include <string>
 
-#include "cli/commands.hpp"
-#include "cli/flags.hpp"
-#include "cli/json.hpp"
-#include "errors.hpp"
-#include "motion/bundled.hpp"
-#include "motion/bvh.hpp"
-#include "motion/gait.hpp"
-#include "printable.hpp"
+#include "commands.hpp"
+#include "flags.hpp"
+#include "json.hpp"
+#include "../errors.hpp"
+#include "../motion/bundled.hpp"
+#include "../motion/bvh.hpp"
+#include "../motion/gait.hpp"
+#include "../printable.hpp"
 
 namespace pe::cli {
 namespace {

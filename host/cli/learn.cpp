@@ -6,10 +6,10 @@
 
 #include <iostream>
 
-#include "cli/commands.hpp"
-#include "cli/ga_output.hpp"
-#include "cli/learn.hpp"
-#include "errors.hpp"
+#include "commands.hpp"
+#include "ga_output.hpp"
+#include "learn.hpp"
+#include "../errors.hpp"
 
 namespace pe::cli {
 namespace {

@@ -6,14 +6,14 @@
 #include <string>
 #include <vector>
 
-#include "backend.hpp"
-#include "cli/common_flags.hpp"
-#include "cli/json.hpp"
-#include "cli/learn_outcome.hpp"
-#include "cli/output_paths.hpp"
-#include "ga/ga.hpp"
-#include "motion/loop.hpp"
-#include "ql/ql.hpp"
+#include "../backend.hpp"
+#include "common_flags.hpp"
+#include "json.hpp"
+#include "learn_outcome.hpp"
+#include "output_paths.hpp"
+#include "../ga/ga.hpp"
+#include "../motion/loop.hpp"
+#include "../ql/ql.hpp"
 
 namespace pe::cli {
 

@@ -1,4 +1,4 @@
-#include "cli/learn_outcome.hpp"
+#include "learn_outcome.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "ga/ga.hpp"
-#include "motion/loop.hpp"
-#include "ql/ql.hpp"
+#include "../ga/ga.hpp"
+#include "../motion/loop.hpp"
+#include "../ql/ql.hpp"
 
 namespace pe::cli {
 

@@ -1,9 +1,9 @@
 // popengine learn's plan (cli/learn.hpp): its flags, and the configs of both controllers read from them.
 #include <string>
 
-#include "cli/ga_output.hpp"
-#include "cli/learn.hpp"
-#include "errors.hpp"
+#include "ga_output.hpp"
+#include "learn.hpp"
+#include "../errors.hpp"
 
 namespace pe::cli {
 namespace {

@@ -3,10 +3,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "cli/learn.hpp"
-#include "motion/bvh.hpp"
-#include "printable.hpp"
-#include "report/svg.hpp"
+#include "learn.hpp"
+#include "../motion/bvh.hpp"
+#include "../printable.hpp"
+#include "../report/svg.hpp"
 
 namespace pe::cli {
 namespace {

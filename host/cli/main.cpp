@@ -7,11 +7,11 @@
 #include <new>
 #include <string>
 
-#include "cli/commands.hpp"
-#include "cli/output_paths.hpp"
-#include "printable.hpp"
-#include "device_diagnostics.hpp"
-#include "errors.hpp"
+#include "commands.hpp"
+#include "output_paths.hpp"
+#include "../printable.hpp"
+#include "../device_diagnostics.hpp"
+#include "../errors.hpp"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "cli/output_paths.hpp"
+#include "output_paths.hpp"
 
 #include <fcntl.h>
 #include <pthread.h>
@@ -16,8 +16,8 @@
 #include <optional>
 #include <thread>
 
-#include "errors.hpp"
-#include "temporary_files.hpp"
+#include "../errors.hpp"
+#include "../temporary_files.hpp"
 
 namespace pe::cli::outputs {
 namespace {

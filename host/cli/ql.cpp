@@ -7,15 +7,15 @@
 #include <iostream>
 #include <optional>
 
-#include "backend.hpp"
-#include "checkpoint_file.hpp"
-#include "cli/commands.hpp"
-#include "cli/common_flags.hpp"
-#include "cli/flags.hpp"
-#include "cli/output_paths.hpp"
-#include "errors.hpp"
-#include "motion/bvh.hpp"
-#include "ql/ql.hpp"
+#include "../backend.hpp"
+#include "../checkpoint_file.hpp"
+#include "commands.hpp"
+#include "common_flags.hpp"
+#include "flags.hpp"
+#include "output_paths.hpp"
+#include "../errors.hpp"
+#include "../motion/bvh.hpp"
+#include "../ql/ql.hpp"
 
 namespace pe::cli {
 namespace {

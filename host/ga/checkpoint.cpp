@@ -1,7 +1,7 @@
-#include "ga/checkpoint.hpp"
+#include "checkpoint.hpp"
 
-#include "checkpoint_file.hpp"
-#include "errors.hpp"
+#include "../checkpoint_file.hpp"
+#include "../errors.hpp"
 
 namespace pe::ga {
 namespace {

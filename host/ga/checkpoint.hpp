@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "batch.hpp"
-#include "ga/ga.hpp"
-#include "ga/problem.hpp"
-#include "motion/reference.hpp"
+#include "../batch.hpp"
+#include "ga.hpp"
+#include "problem.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe::ga {
 

@@ -1,13 +1,13 @@
-#include "ga/engine.hpp"
+#include "engine.hpp"
 
 #include <algorithm>
 #include <tuple>
 
-#include "errors.hpp"
-#include "ga/ranking.hpp"
-#include "ga/run_size.hpp"
-#include "ga/walk.hpp"
-#include "thread_pool.hpp"
+#include "../errors.hpp"
+#include "ranking.hpp"
+#include "run_size.hpp"
+#include "walk.hpp"
+#include "../thread_pool.hpp"
 
 namespace pe::ga {
 namespace {

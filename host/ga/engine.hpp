@@ -81,12 +81,12 @@
 #include <utility>
 #include <vector>
 
-#include "backend.hpp"
-#include "ga/checkpoint.hpp"
-#include "ga/ga.hpp"
-#include "ga/problem.hpp"
-#include "ga/problem_hook.hpp"
-#include "motion/reference.hpp"
+#include "../backend.hpp"
+#include "checkpoint.hpp"
+#include "ga.hpp"
+#include "problem.hpp"
+#include "problem_hook.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe {
 class ThreadPool;

@@ -1,12 +1,12 @@
-#include "ga/ga.hpp"
+#include "ga.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 
-#include "errors.hpp"
-#include "ga/engine.hpp"
-#include "name_table.hpp"
+#include "../errors.hpp"
+#include "engine.hpp"
+#include "../name_table.hpp"
 
 namespace pe::ga {
 

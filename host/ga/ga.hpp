@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "backend.hpp"
-#include "ga/islands.hpp"
-#include "ga/pairing.hpp"
-#include "motion/reference.hpp"
+#include "../backend.hpp"
+#include "islands.hpp"
+#include "pairing.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe::ga {
 

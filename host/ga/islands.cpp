@@ -1,11 +1,11 @@
-#include "ga/islands.hpp"
+#include "islands.hpp"
 
 #include <algorithm>
 #include <numeric>
 
-#include "errors.hpp"
-#include "ga/pairing.hpp"
-#include "name_table.hpp"
+#include "../errors.hpp"
+#include "pairing.hpp"
+#include "../name_table.hpp"
 
 namespace pe::ga {
 

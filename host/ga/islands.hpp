@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "backend.hpp"
+#include "../backend.hpp"
 
 namespace pe::ga {
 

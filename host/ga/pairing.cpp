@@ -1,8 +1,8 @@
-#include "ga/pairing.hpp"
+#include "pairing.hpp"
 
 #include <algorithm>
 
-#include "name_table.hpp"
+#include "../name_table.hpp"
 
 namespace pe::ga {
 namespace {

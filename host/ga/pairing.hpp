@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "kernel_math.hpp"
+#include "../kernel_math.hpp"
 
 namespace pe::ga {
 

@@ -1,8 +1,8 @@
-#include "ga/problem.hpp"
+#include "problem.hpp"
 
 #include <cmath>
 
-#include "errors.hpp"
+#include "../errors.hpp"
 
 namespace pe::ga {
 

@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "problem_kernels.hpp"
+#include "../problem_kernels.hpp"
 
 namespace pe::ga {
 

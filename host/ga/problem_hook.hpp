@@ -7,9 +7,9 @@
 #include <memory>
 #include <vector>
 
-#include "backend.hpp"
-#include "ga/checkpoint.hpp"
-#include "ga/ga.hpp"
+#include "../backend.hpp"
+#include "checkpoint.hpp"
+#include "ga.hpp"
 
 namespace pe::ga {
 

@@ -1,4 +1,4 @@
-#include "ga/ranking.hpp"
+#include "ranking.hpp"
 
 #include <algorithm>
 #include <array>
@@ -6,7 +6,7 @@
 #include <cstring>
 #include <utility>
 
-#include "thread_pool.hpp"
+#include "../thread_pool.hpp"
 
 namespace pe::ga {
 

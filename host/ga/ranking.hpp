@@ -7,8 +7,8 @@
 #include <functional>
 #include <vector>
 
-#include "backend.hpp"
-#include "ga/checkpoint.hpp"
+#include "../backend.hpp"
+#include "checkpoint.hpp"
 
 namespace pe {
 class ThreadPool;

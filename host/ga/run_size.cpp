@@ -1,11 +1,11 @@
-#include "ga/run_size.hpp"
+#include "run_size.hpp"
 
 #include <iomanip>
 #include <limits>
 #include <sstream>
 #include <string>
 
-#include "errors.hpp"
+#include "../errors.hpp"
 
 namespace pe::ga {
 

@@ -3,10 +3,10 @@
 #pragma once
 #include <cstdint>
 
-#include "backend.hpp"
-#include "ga/ga.hpp"
-#include "ga/problem.hpp"
-#include "motion/reference.hpp"
+#include "../backend.hpp"
+#include "ga.hpp"
+#include "problem.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe::ga {
 

@@ -1,13 +1,13 @@
-#include "ga/walk.hpp"
+#include "walk.hpp"
 
 #include <cmath>
 #include <cstring>
 #include <numeric>
 
-#include "errors.hpp"
-#include "ga/ranking.hpp"
-#include "ga/run_size.hpp"
-#include "thread_pool.hpp"
+#include "../errors.hpp"
+#include "ranking.hpp"
+#include "run_size.hpp"
+#include "../thread_pool.hpp"
 
 namespace pe::ga {
 namespace {

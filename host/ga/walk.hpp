@@ -2,10 +2,10 @@
 // hook (ga/problem_hook.hpp), which moves the clustered walk's bases by learned chaining (engine.hpp's chain())
 // and follows the trials' motion error.
 #pragma once
-#include "backend.hpp"
-#include "ga/ga.hpp"
-#include "ga/problem_hook.hpp"
-#include "motion/reference.hpp"
+#include "../backend.hpp"
+#include "ga.hpp"
+#include "problem_hook.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe::ga {
 

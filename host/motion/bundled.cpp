@@ -1,4 +1,4 @@
-#include "motion/bundled.hpp"
+#include "bundled.hpp"
 
 #include <sstream>
 

@@ -3,7 +3,7 @@
 #pragma once
 #include <string_view>
 
-#include "motion/bvh.hpp"
+#include "bvh.hpp"
 
 namespace pe::motion {
 

@@ -1,4 +1,4 @@
-#include "motion/bvh.hpp"
+#include "bvh.hpp"
 
 #include <array>
 #include <charconv>
@@ -12,8 +12,8 @@
 #include <sstream>
 #include <system_error>
 
-#include "errors.hpp"
-#include "temporary_files.hpp"
+#include "../errors.hpp"
+#include "../temporary_files.hpp"
 
 namespace pe::motion {
 

@@ -1,4 +1,4 @@
-#include "motion/gait.hpp"
+#include "gait.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -6,8 +6,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "errors.hpp"
-#include "motion/kinematics.hpp"
+#include "../errors.hpp"
+#include "kinematics.hpp"
 
 namespace pe::motion {
 

@@ -1,4 +1,4 @@
-#include "motion/kinematics.hpp"
+#include "kinematics.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/mat4x4.hpp>

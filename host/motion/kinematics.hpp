@@ -4,7 +4,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "motion/bvh.hpp"
+#include "bvh.hpp"
 
 namespace pe::motion {
 

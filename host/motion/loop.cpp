@@ -1,10 +1,10 @@
-#include "motion/loop.hpp"
+#include "loop.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "errors.hpp"
+#include "../errors.hpp"
 
 namespace pe::motion {
 namespace {

@@ -24,7 +24,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "motion/reference.hpp"
+#include "reference.hpp"
 
 namespace pe::motion {
 

@@ -1,4 +1,4 @@
-#include "motion/reference.hpp"
+#include "reference.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <istream>
 #include <ostream>
 
-#include "errors.hpp"
-#include "motion/gait.hpp"
+#include "../errors.hpp"
+#include "gait.hpp"
 
 namespace pe::motion {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "motion/bvh.hpp"
+#include "bvh.hpp"
 
 namespace pe::motion {
 

@@ -1,4 +1,4 @@
-#include "mpi/mpi_exchange.hpp"
+#include "mpi_exchange.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include <thread>
 #include <tuple>
 
-#include "errors.hpp"
+#include "../errors.hpp"
 
 namespace pe::mpi {
 

@@ -7,7 +7,7 @@
 
 #include <mpi.h>
 
-#include "ga/islands.hpp"
+#include "../ga/islands.hpp"
 
 namespace pe::mpi {
 

@@ -1,6 +1,6 @@
-#include "ql/checkpoint.hpp"
+#include "checkpoint.hpp"
 
-#include "checkpoint_file.hpp"
+#include "../checkpoint_file.hpp"
 
 namespace pe::ql {
 namespace {

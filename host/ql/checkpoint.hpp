@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "motion/reference.hpp"
-#include "ql/ql.hpp"
+#include "../motion/reference.hpp"
+#include "ql.hpp"
 
 namespace pe::ql {
 

@@ -1,4 +1,4 @@
-#include "ql/ql.hpp"
+#include "ql.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <numbers>
 #include <string>
 
-#include "errors.hpp"
-#include "ql/checkpoint.hpp"
+#include "../errors.hpp"
+#include "checkpoint.hpp"
 
 namespace pe::ql {
 namespace {

@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "backend.hpp"
-#include "motion/reference.hpp"
+#include "../backend.hpp"
+#include "../motion/reference.hpp"
 
 namespace pe::ql {
 

@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "backend.hpp"
-#include "errors.hpp"
+#include "../backend.hpp"
+#include "../errors.hpp"
 
 namespace pe {
 

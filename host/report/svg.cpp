@@ -1,4 +1,4 @@
-#include "report/svg.hpp"
+#include "svg.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 
-#include "motion/kinematics.hpp"
+#include "../motion/kinematics.hpp"
 
 namespace pe::report {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "motion/bvh.hpp"
+#include "../motion/bvh.hpp"
 
 namespace pe::report {
 

@@ -3,7 +3,7 @@
 #include <cstring>
 #include <utility>
 
-#include "vulkan/instance.hpp"
+#include "instance.hpp"
 
 namespace pe::vk {
 

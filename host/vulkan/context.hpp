@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "errors.hpp"
-#include "vulkan/device_time.hpp"
-#include "vulkan/functions.hpp"
-#include "vulkan/pipeline_cache.hpp"
-#include "vulkan/shadow_memory.hpp"
+#include "../errors.hpp"
+#include "device_time.hpp"
+#include "functions.hpp"
+#include "pipeline_cache.hpp"
+#include "shadow_memory.hpp"
 
 namespace pe::vk {
 

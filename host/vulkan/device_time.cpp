@@ -1,4 +1,4 @@
-#include "vulkan/device_time.hpp"
+#include "device_time.hpp"
 
 #include <algorithm>
 

@@ -1,6 +1,6 @@
 // The loader, the instance and what each physical device offers: what a Context is made from, and what
 // `popengine devices` lists.
-#include "vulkan/instance.hpp"
+#include "instance.hpp"
 
 #include <dlfcn.h>
 

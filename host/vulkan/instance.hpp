@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "vulkan/context.hpp"
+#include "context.hpp"
 
 namespace pe::vk {
 

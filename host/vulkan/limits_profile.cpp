@@ -3,7 +3,7 @@
 #include <cstring>
 #include <string>
 
-#include "vulkan/context.hpp"
+#include "context.hpp"
 
 namespace pe::vk {
 

@@ -1,4 +1,4 @@
-#include "vulkan/pipeline_cache.hpp"
+#include "pipeline_cache.hpp"
 
 #include <unistd.h>
 

@@ -8,7 +8,7 @@
 #include <optional>
 #include <vector>
 
-#include "vulkan/functions.hpp"
+#include "functions.hpp"
 
 namespace pe::vk {
 

@@ -2,7 +2,7 @@
 #include <atomic>
 #include <cstdlib>
 
-#include "vulkan/instance.hpp"
+#include "instance.hpp"
 
 namespace pe::vk {
 namespace {

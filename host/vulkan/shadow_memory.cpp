@@ -1,4 +1,4 @@
-#include "vulkan/shadow_memory.hpp"
+#include "shadow_memory.hpp"
 
 #include <cstdlib>
 #include <cstring>
