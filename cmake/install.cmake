@@ -5,7 +5,9 @@
 #
 # Installed layout (<prefix>/...):
 #   include/popengine/popengine/  host/**/*.hpp but cli/: <popengine/ga/engine.hpp> resolves from include/popengine,
-#                                 the headers' own includes ("ga/ga.hpp") from include/popengine/popengine
+#                                 the one folder on a consumer's include path. The headers include each other
+#                                 relative to themselves ("../backend.hpp"), which a quoted include finds before
+#                                 any include path, so a consumer's own backend.hpp cannot stand in for ours
 #   include/popengine/kernels/    kernels/**/*.h: host/kernel_math.hpp includes them as "../kernels/x.h", relative
 #                                 to itself, so they sit beside the header root as in the source tree
 #   share/popengine/shaders/      shaders/*.comp, for the problems' SPIR-V
@@ -35,9 +37,8 @@ function(popengine_split_interface target property)
   set_property(TARGET ${target} PROPERTY ${property} ${build_values} ${install_values})
 endfunction()
 
-# The source and build-tree include dirs cannot be exported; installed, both header roots of the layout above.
-popengine_split_interface(popengine_lib INTERFACE_INCLUDE_DIRECTORIES
-  ${POPENGINE_INSTALL_INCLUDE_ROOT} ${POPENGINE_INSTALL_INCLUDE_ROOT}/popengine)
+# The source and build-tree include dirs cannot be exported; installed, the include root of the layout above.
+popengine_split_interface(popengine_lib INTERFACE_INCLUDE_DIRECTORIES ${POPENGINE_INSTALL_INCLUDE_ROOT})
 # Installed, a consumer gets only the flags that define the kernels' arithmetic, which its own inline kernel code
 # and problem kernels must share for the backends to agree bit for bit (part of CMakeLists.txt's
 # POPENGINE_CXX_FLAGS). Not our warnings, and not -march=native: that is how this library was built for its
