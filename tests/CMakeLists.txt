@@ -53,18 +53,27 @@ if(TARGET popengine_mpi)
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;POPENGINE_MPI_TIMEOUT_S=2" TIMEOUT 60)
 endif()
 
-# What a library user does: cmake --install, then examples/custom_problem built against the prefix with
-# find_package(popengine) and run on both backends (install_check.cmake). COST: it is the longest test (the
-# example compiles its problem's lane kernels three times), so ctest starts it first, beside the suites.
+# What a library user does (install_check.cmake): cmake --install into a prefix (Install.Prefix, the fixture the
+# other two share), then examples/custom_problem built against it with find_package(popengine) and run on both
+# backends, and tests/install_consumer, whose own headers share popengine's short names. COST: the example is the
+# longest test (it compiles its problem's lane kernels three times), so ctest starts it first, beside the suites.
 # Not in sanitizer builds: the installed library needs the sanitizer runtimes, which an installed consumer
 # does not link.
 if(NOT POPENGINE_SANITIZE)
-  add_test(NAME Install.ExampleBuildsAndRuns COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
-           -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
-           -DBACKENDS=cpu,vulkan -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+  set(install_check ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check)
+  set(install_script ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+  add_test(NAME Install.Prefix COMMAND ${install_check} -DSTEP=install -P ${install_script})
+  add_test(NAME Install.ExampleBuildsAndRuns COMMAND ${install_check} -DSTEP=example -DBACKENDS=cpu,vulkan
+           -P ${install_script})
+  add_test(NAME Install.ConsumerNamesDoNotCollide COMMAND ${install_check} -DSTEP=consumer -P ${install_script})
   # Python.install installs this build tree too: one at a time (install_manifest.txt).
-  set_tests_properties(Install.ExampleBuildsAndRuns PROPERTIES TIMEOUT 600 COST 1000 RESOURCE_LOCK build_install
-                       ENVIRONMENT "LP_NUM_THREADS=0")
+  set_tests_properties(Install.Prefix PROPERTIES FIXTURES_SETUP popengine_prefix RESOURCE_LOCK build_install
+                       COST 1000 TIMEOUT 120)
+  set_tests_properties(Install.ExampleBuildsAndRuns PROPERTIES FIXTURES_REQUIRED popengine_prefix TIMEOUT 600
+                       COST 1000 ENVIRONMENT "LP_NUM_THREADS=0")
+  set_tests_properties(Install.ConsumerNamesDoNotCollide PROPERTIES FIXTURES_REQUIRED popengine_prefix
+                       TIMEOUT 300)
 endif()
 
 # A kernel's usual mistakes fail its build, naming the fix, before its lane builds (kernel_mistakes_check.cmake):
