@@ -150,6 +150,8 @@ std::uint64_t fingerprint(const Config& config, const Problem& problem) {
     out.put(problem.genes);
     out.put(problem.gene_range);
     out.put_vector(problem.data);
+    // The kernels of a host cost only breed: its name stands for the cost.
+    if (problem.host_cost) out.put_string("host cost " + problem.name);
     return checkpoint::fnv1a64(out.bytes().data(), out.bytes().size());
 }
 

@@ -1,6 +1,7 @@
 #include "engine.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <tuple>
 
 #include "../errors.hpp"
@@ -31,7 +32,12 @@ Definition definition_of(const Backend& backend, const Problem& problem, const C
     problem.validate();
     check_problem_fits(backend, problem, config);
     if (config.follow_motion_error) throw InputError("ga: following the motion error needs the walk, not a problem");
-    Definition definition{{}, 1, {problem.gene_range}, fingerprint(config, problem), nullptr};
+    // The initial candidates are costed where they are drawn and never stored, so only kept ones can be re-costed.
+    if (problem.host_cost && config.oversample != 1)
+        throw InputError("ga: problem '" + problem.name + "' is costed on the host, which needs oversample = 1, got " +
+                         std::to_string(config.oversample));
+    Definition definition{{}, 1, {problem.gene_range}, fingerprint(config, problem), nullptr, problem.host_cost,
+                          problem.name};
     Targets& targets = definition.targets;
     targets.problem = problem.kernels;
     targets.transforms = 1;
@@ -66,6 +72,8 @@ Engine::Engine(Backend& backend, const Config& config, Definition definition)
     islands_ = config_.local_islands();
     first_island_ = config_.exchange ? config_.exchange->rank() * islands_ : 0;
     fingerprint_ = definition.fingerprint;
+    host_cost_ = std::move(definition.host_cost);
+    problem_name_ = std::move(definition.name);
     const BatchShape shape{runs_ * clusters_ * islands_, config_.population, definition.targets.genes};
     Checkpoint resumed;
     if (!config_.resume_from.empty()) {
@@ -108,6 +116,7 @@ void Engine::start() {
     check_candidates_fit(shape.populations, n, config_.oversample);
     std::vector<float> costs(shape.chromosome_count());
     backend_.write_initial_population(*batch_, choose_initial_candidates(backend_, *batch_, config_.oversample), costs);
+    if (host_cost_) cost_on_host(backend_.read_genes(*batch_), costs);
     totals_.evaluations += std::uint64_t(config_.oversample + 1) * shape.chromosome_count();
     states_.resize(shape.populations);
     for_each_population(backend_.threads(), shape.populations, [&](std::size_t p, ThreadPool* pool) {
@@ -153,6 +162,7 @@ std::vector<std::uint32_t> Engine::running_populations() const {
 }
 
 void Engine::step() {
+    refuse_after_failed_cost("step");
     ++generation_;
     const std::vector<std::uint32_t> running = running_populations();
     breed(running);
@@ -195,7 +205,8 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
     const std::size_t per_population = config_.children();
     children_.resize(running.size() * per_population);
     child_costs_.resize(children_.size());
-    const std::size_t halves = backend_.breeds_apart_from_host() && running.size() >= 2 ? 2 : 1;
+    // A host cost reads the children back, which waits for both halves anyway.
+    const std::size_t halves = backend_.breeds_apart_from_host() && running.size() >= 2 && !host_cost_ ? 2 : 1;
     const std::size_t bounds[3] = {0, halves == 2 ? running.size() / 2 : running.size(), running.size()};
     const auto half_of = [&](auto& values, std::size_t h) {
         return std::span(values).subspan(bounds[h] * per_population, (bounds[h + 1] - bounds[h]) * per_population);
@@ -228,6 +239,11 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
             }
             throw;
         }
+        if (host_cost_) {
+            std::vector<std::pair<std::uint32_t, std::uint32_t>> slots;
+            for (const ChildRecord& child : children_) slots.push_back({child.population, child.chromosome});
+            cost_on_host(backend_.read_chromosomes(*batch_, slots), child_costs_);
+        }
         for_each_population(backend_.threads(), bounds[h + 1] - bounds[h], [&](std::size_t i, ThreadPool* sort_pool) {
             take_children(running, bounds[h] + i, sort_pool);
         });
@@ -235,6 +251,26 @@ void Engine::breed(const std::vector<std::uint32_t>& running) {
     totals_.evaluations += children_.size();
     totals_.bytes_to_backend += children_.size() * kChildRecordBytes;
     totals_.bytes_from_backend += children_.size() * 4;
+}
+
+// The host cost replaces the kernel's `costs` of the chromosomes `genes` [i][gene] holds. Until it has given
+// costs without a NaN the engine's genes and costs disagree: failed_ says so, for good if it fails.
+void Engine::cost_on_host(std::vector<float> genes, std::span<float> costs) {
+    totals_.bytes_from_backend += genes.size() * sizeof(float);
+    failed_ = true;
+    host_cost_(std::move(genes), batch_->shape().genes, costs);
+    for (std::size_t i = 0; i < costs.size(); ++i)
+        if (std::isnan(costs[i]))
+            throw InputError("ga: problem '" + problem_name_ + "' gave chromosome " + std::to_string(i) + " of " +
+                             std::to_string(costs.size()) + " the cost NaN at generation " + std::to_string(generation_));
+    failed_ = false;
+}
+
+void Engine::refuse_after_failed_cost(const char* call) const {
+    if (failed_)
+        throw InputError("ga: problem '" + problem_name_ + "' failed to cost generation " +
+                         std::to_string(generation_) + ", so the engine refuses to " + call +
+                         " again: a new engine resumed from a checkpoint written before it continues the run");
 }
 
 // The r-th running population takes its children's costs and is ranked again.
@@ -355,6 +391,7 @@ bool Engine::checkpoint_due() const {
 }
 
 void Engine::checkpoint(const std::string& path) const {
+    refuse_after_failed_cost("checkpoint");
     Checkpoint state{fingerprint_, generation_, batch_->shape(), states_, std::vector<std::vector<float>>(runs_),
                      totals_.evaluations, totals_.bytes_to_backend, totals_.bytes_from_backend,
                      totals_.migrants_moved, totals_.migrants_sent, totals_.migrants_received,

@@ -11,6 +11,7 @@
 //         (another problem, ga/problem.hpp: its gene range m; P = settings x trials x islands, G its length)
 //     for each population p:                                         (or: restore genes, costs and curves)
 //         draw oversample x N candidates, cost them, keep the best N  (ties: the lower candidate index)
+//         a host cost (ga/problem.hpp; oversample = 1): the N downloaded and costed again on the host
 //         sort the N by cost (ties: the lower slot)
 //     the walk's hook (ga/walk.hpp; another problem has none):
 //         chain()                                                   learned chaining only, see below
@@ -33,6 +34,8 @@
 //             cost    = mean |base + running sum of genes - original| (or RMSE) over its G genes
 //                       (base: the start pose, clustered the cluster's base; another problem: its kernel's
 //                       cost, kernels/problems/)
+//         a host cost: every running population's children downloaded and costed again on the host, in one call
+//         (on Vulkan one half: the call waits for every child anyway)
 //         sort by cost (ties: the lower slot)
 //     if islands > 1, the topology has links and g % period == 0:   migrate()
 //     the walk's hook:
@@ -77,6 +80,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -141,6 +145,8 @@ private:
     void resume(Checkpoint checkpoint);
     std::vector<std::uint32_t> running_populations() const;
     void breed(const std::vector<std::uint32_t>& running);
+    void cost_on_host(std::vector<float> genes, std::span<float> costs);
+    void refuse_after_failed_cost(const char* call) const;
     void take_children(const std::vector<std::uint32_t>& running, std::size_t r, ThreadPool* sort_pool);
     void pair(const std::vector<std::uint32_t>& running, std::size_t begin, std::size_t end);
     MigrationPlan plan_migration() const;
@@ -161,6 +167,9 @@ private:
     std::uint32_t islands_ = 0;         // islands of each problem in this process
     std::uint32_t first_island_ = 0;    // the global index of this process's first island
     std::uint64_t fingerprint_ = 0;
+    Problem::HostCost host_cost_;      // a problem's cost on the host, if it has one (ga/problem.hpp)
+    std::string problem_name_;
+    bool failed_ = false;              // the host cost threw or gave NaN: genes and costs disagree
     std::unique_ptr<Batch> batch_;
     std::uint32_t generation_ = 0;
     std::vector<PopulationState> states_;

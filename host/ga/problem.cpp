@@ -8,6 +8,7 @@ namespace pe::ga {
 
 void Problem::validate() const {
     if (!kernels) throw InputError("ga: the problem has no cost kernel");
+    if (host_cost && name.empty()) throw InputError("ga: a problem costed on the host needs a name");
     if (genes == 0) throw InputError("ga: the problem's chromosomes need at least 1 gene (G = 0 given)");
     if (!(gene_range > 0.0f) || !std::isfinite(gene_range)) {
         throw InputError("ga: the gene range m must be a positive finite number, got " + std::to_string(gene_range));
@@ -44,7 +45,12 @@ const Benchmark& benchmark(std::string_view name) {
 Problem benchmark_problem(std::string_view name, std::uint32_t genes) {
     const Benchmark& b = benchmark(name);
     if (b.name == "rosenbrock" && genes < 2) throw InputError("ga: rosenbrock needs at least 2 genes");
-    return {&b.kernels(), genes, b.gene_range, {}};
+    return {&b.kernels(), genes, b.gene_range, {}, {}, {}};
+}
+
+Problem host_cost_problem(std::string name, std::uint32_t genes, float gene_range, Problem::HostCost cost) {
+    if (!cost) throw InputError("ga: problem '" + name + "' has no host cost");
+    return {&problems::sphere(), genes, gene_range, {}, std::move(cost), std::move(name)};
 }
 
 }  // namespace pe::ga

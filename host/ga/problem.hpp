@@ -3,6 +3,8 @@
 // from the algorithm (ga::Engine) and from where it runs (the Backend).
 #pragma once
 #include <cstdint>
+#include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -12,12 +14,21 @@
 namespace pe::ga {
 
 struct Problem {
+    // A cost the host computes, for a problem not worth a kernel: costs[i] of chromosome i of `genes`
+    // [chromosome][gene], costs.size() x G floats, handed over to keep (a binding may wrap them without a copy).
+    using HostCost = std::function<void(std::vector<float> genes, std::uint32_t genes_per_chromosome,
+                                        std::span<float> costs)>;
+
     const ProblemKernels* kernels = nullptr;
     std::uint32_t genes = 0;     // G
     float gene_range = 0;        // m: initial and mutated genes are uniform in [-m, m)
     // PROBLEM_DATA(i): one row every population reads; may be empty (the kernel then sees one 0). The kernel must
     // read no further than the row; validate() refuses a row shorter than its PROBLEM_DATA_LENGTH says.
     std::vector<float> data;
+    // With a host cost the kernels only breed: the engine costs every chromosome again on the host, under `name`
+    // (what tells checkpoints of two host costs apart, and what its errors say).
+    HostCost host_cost;
+    std::string name;
     // Throws InputError naming the first impossible value.
     void validate() const;
 };
@@ -37,5 +48,7 @@ const std::vector<Benchmark>& benchmarks();
 // The benchmark called `name`; InputError listing the names for any other.
 const Benchmark& benchmark(std::string_view name);
 Problem benchmark_problem(std::string_view name, std::uint32_t genes);
+// A problem costed by `cost` on the host, bred by the sphere's kernels (whose costs it replaces).
+Problem host_cost_problem(std::string name, std::uint32_t genes, float gene_range, Problem::HostCost cost);
 
 }  // namespace pe::ga

@@ -5,11 +5,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "../backend.hpp"
 #include "checkpoint.hpp"
 #include "ga.hpp"
+#include "problem.hpp"
 
 namespace pe::ga {
 
@@ -44,6 +46,8 @@ struct Definition {
     std::vector<float> gene_ranges;       // per transformation (Targets::transforms)
     std::uint64_t fingerprint = 0;
     std::unique_ptr<ProblemHook> hook;    // none for a problem without one
+    Problem::HostCost host_cost;          // a problem's cost on the host (ga/problem.hpp), if it has one
+    std::string name;                     // that problem's
 };
 
 }  // namespace pe::ga
