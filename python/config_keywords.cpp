@@ -123,6 +123,7 @@ bool walk_only(const std::string& key) {
 ga::Config engine_config(const ProblemSpec& problem, const py::kwargs& keywords) {
     Draft draft;
     if (problem.benchmark) draft.config.acceptable_cost = 0.0;   // as the CLI's default for a benchmark: never stop
+    if (problem.benchmark && problem.benchmark->host_cost) draft.config.oversample = 1;   // the one it takes
     for (auto [name, value] : keywords) {
         const std::string key = name.cast<std::string>();
         if (value.is_none()) continue;   // the default, as popengine.ga takes it

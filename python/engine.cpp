@@ -61,8 +61,7 @@ public:
     EngineHandle(const EngineHandle&) = delete;
     EngineHandle& operator=(const EngineHandle&) = delete;
 
-    // Read under the lock, as another thread may be stepping this engine: only its work drops the GIL, so the
-    // lock never waits on a thread that waits for the GIL.
+    // Read under the lock, as another thread may be stepping this engine.
     bool done() const { return read([&] { return engine_->done(); }); }
     std::uint32_t generation() const { return read([&] { return engine_->generation(); }); }
     std::uint32_t running() const { return read([&] { return engine_->running(); }); }
@@ -111,8 +110,8 @@ public:
         out["problem"] = problem_->name;
         out["device"] = backend_->backend->device_description();
         out["generation"] = generation();
-        if (problem_->benchmark) out["optimum"] = ga::benchmark(problem_->name).optimum;
-        else add_walk(out, problem_->source, *problem_->reference, result);
+        if (problem_->benchmark && !problem_->benchmark->host_cost) out["optimum"] = ga::benchmark(problem_->name).optimum;
+        else if (problem_->reference) add_walk(out, problem_->source, *problem_->reference, result);
         return out;
     }
 
@@ -125,8 +124,10 @@ public:
     const std::shared_ptr<const ProblemSpec>& problem() const { return problem_; }
 
 private:
+    // Without the GIL while it waits: a step holding the lock takes the GIL to call a problem's Python cost.
     template <typename Read>
     std::invoke_result_t<Read> read(Read value) const {
+        const py::gil_scoped_release release;
         const std::lock_guard<std::mutex> lock(backend_->mutex);
         return value();
     }
@@ -155,12 +156,13 @@ constexpr const char* kEngineDoc =
     "config keywords (ga::Config; default in brackets, None for it):\n"
     "  population [320]: chromosomes per population, N\n"
     "  keep [0.5]: fraction kept by natural selection\n"
-    "  oversample [2]: the first population is the best N of this many x N\n"
+    "  oversample [2; 1, the only value, for a problem with a cost]: the first population is the best N of\n"
+    "    this many x N\n"
     "  pairing ['random']: top-bottom, random, rank-weighted, cost-weighted, tournament; a str or a list\n"
     "  mating ['blend']: crossover, uniform, blend; a str or a list (settings: every pairing x every mating)\n"
     "  blend_rate [None]: b in [0, 1], or None: drawn per gene\n"
     "  mutation_rate [0.05], tournament_size [2]\n"
-    "  acceptable_cost [the walk 1.5, a benchmark 0]: a population stops below it (0: never)\n"
+    "  acceptable_cost [the walk 1.5, another problem 0]: a population stops below it (0: never)\n"
     "  max_generations [100], trials [1], seed [1]\n"
     "  the walk's: layout ['clustered' | 'whole'], chaining ['original' | 'learned'], cost ['mae' | 'rmse'],\n"
     "    follow_motion_error [False]: record every trial's motion error after each generation\n"

@@ -13,7 +13,7 @@ class ResourceError(MemoryError): ...
 class DeviceError(RuntimeError): ...
 
 class Problem:
-    """What an Engine optimises: popengine.walk(...) or popengine.problem(name, genes)."""
+    """What an Engine optimises: popengine.walk(...) or popengine.problem(name, genes[, cost=..., gene_range=...])."""
     @property
     def name(self) -> str: ...
     @property
@@ -32,8 +32,11 @@ def walk(reference: Optional[Mapping[str, Any]] = None, *, bvh: Optional[_Path] 
          frames: Optional[int] = ..., up: Optional[str] = ...) -> Problem:
     """The walk, from reference arrays (channels, start (T,), values (F, T)) or loaded as the CLI loads a BVH/CSV."""
 
-def problem(name: str, genes: int = 30) -> Problem:
-    """A built-in benchmark: sphere, rastrigin, rosenbrock or ackley."""
+def problem(name: str, genes: int = 30, *,
+            cost: Optional[Callable[[npt.NDArray[np.float32]], npt.ArrayLike]] = None,
+            gene_range: Optional[float] = None) -> Problem:
+    """A built-in benchmark (sphere, rastrigin, rosenbrock or ackley), or with cost a problem of your own named
+    `name`: cost takes an (n, G) float32 array of chromosomes and returns their n costs."""
 
 class Backend:
     """Where the kernels run, for any number of runs: 'cpu', 'vulkan' or 'auto'."""
