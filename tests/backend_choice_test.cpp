@@ -54,6 +54,7 @@ TEST(BackendChoice, AutoPicksVulkanOnlyWhereAGpuExists) {
         EXPECT_EQ(backend->name(), "cpu");
         EXPECT_NE(said.find("CPU implementation (" + devices.front().name), std::string::npos) << said;
         EXPECT_NE(said.find("using the CPU backend"), std::string::npos) << said;
+        EXPECT_EQ(said.find("--backend"), std::string::npos) << "a library caller has no flags: " << said;
         EXPECT_EQ(std::count(said.begin(), said.end(), '\n'), 1) << said;
     }
 }

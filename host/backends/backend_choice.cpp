@@ -20,7 +20,7 @@ namespace {
 
 // True where a usable Vulkan device is a GPU (discrete, integrated, virtual or other). A CPU implementation
 // (lavapipe) runs the kernels on the cores the CPU backend uses, with Vulkan's overheads on top, so `auto` takes
-// the CPU backend there, saying so on `notices`. Throws vk::Error where Vulkan cannot be opened.
+// the CPU backend there, saying so on `notices` in words that fit any caller (a flag, a keyword, an enum). Throws vk::Error where Vulkan cannot be opened.
 bool fastest_device_is_a_gpu(std::ostream& notices) {
     const std::vector<vk::DeviceInfo> devices = vk::enumerate_devices();
     std::vector<vk::DeviceInfo> usable;
@@ -30,7 +30,8 @@ bool fastest_device_is_a_gpu(std::ostream& notices) {
         return true;
     }
     notices << "popengine: the only Vulkan device is a CPU implementation (" << usable.front().name
-            << "), slower than the CPU backend on the same cores; using the CPU backend (--backend vulkan selects it)\n";
+            << "), slower than the CPU backend on the same cores; using the CPU backend (ask for the Vulkan backend "
+               "by name to use it anyway)\n";
     return false;
 }
 
